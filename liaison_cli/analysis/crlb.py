@@ -177,12 +177,17 @@ def block_transitions(arc: ObservationArc, n_parameters: int = 0) -> np.ndarray:
 
 
 def augmented_partials(arc: ObservationArc, parameter_partials: np.ndarray | None) -> np.ndarray:
-    """Return ``(K, m, n + p)``: the arc's partials, then the constant ``(m, p)`` partials of
-    each observable with respect to the parameters (a bias: 1)."""
+    """Return ``(K, m, n + p)``: the arc's partials, then the partials of each observable with
+    respect to the parameters, constant ``(m, p)`` (a bias: 1) or per epoch ``(K, m, p)`` (a
+    clock drift on a range: t)."""
     if parameter_partials is None:
         return arc.partials
     Hp = np.asarray(parameter_partials, dtype=float)
-    Hp = np.broadcast_to(Hp, (arc.partials.shape[0], *Hp.shape))
+    K, m = arc.partials.shape[:2]
+    if Hp.ndim == 2:
+        Hp = np.broadcast_to(Hp, (K, *Hp.shape))
+    if Hp.shape[:2] != (K, m):
+        raise ValueError(f"parameter partials of shape {Hp.shape}, expected (m, p) or (K, m, p)")
     return np.concatenate([arc.partials, Hp], axis=-1)
 
 
@@ -207,15 +212,15 @@ def posterior_crlb(
     process_noise
         ``(n + p, n + p)`` or ``(K, n + p, n + p)`` ``Q_k``, SI, or None.
     parameter_partials
-        ``(m, p)`` partials of each observable with respect to constant parameters (e.g. 1 for
-        an additive bias), or None.
+        ``(m, p)`` or ``(K, m, p)`` partials of each observable with respect to constant
+        parameters (e.g. 1 for an additive bias, t for a clock drift on a range), or None.
     parameter_names
         ``(p,)`` names of the parameters.
     measured
         ``(K, m)`` bool to restrict the measurements (e.g. a tracking schedule); combined with
         ``arc.available``.
     """
-    p = 0 if parameter_partials is None else np.shape(parameter_partials)[1]
+    p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     use = arc.available if measured is None else arc.available & np.asarray(measured, bool)
     return covariance_recursion(
         block_transitions(arc, p),

@@ -187,7 +187,7 @@ def recommend_tracking_windows(
         )
     if not step_s > 0.0:
         raise ValueError(f"step_s must be positive, got {step_s!r}")
-    p = 0 if parameter_partials is None else np.shape(parameter_partials)[1]
+    p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     Phi = block_transitions(arc, p)
     H = augmented_partials(arc, parameter_partials)
     var = arc.sigma**2

@@ -91,6 +91,28 @@ class CampaignObservable:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class CampaignClock:
+    """The relative clock error between the two ends of one link, range-equivalent (built by
+    scenario.assemble from the link's ``clock`` in s and s/s).
+
+    ``offset_m = c dt_0`` at the a-priori epoch (t = 0) and ``drift_m_s = c d(dt)/dt``: the
+    clock adds ``offset_m + drift_m_s t`` to the link's ranges and ``drift_m_s`` to its
+    range-rates (measurements time-tagged by two free-running clocks). Its two parameters are
+    constants (Phi = 1); the drift's range partial is ``t`` (docs/design/filters.md, "Clock
+    parameters"). ``observables`` index ``CampaignSetup.observables``; a sigma is the
+    a-priori 1-sigma the filter uses (and the spread of a ``gaussian`` realisation).
+    """
+
+    name: str
+    observables: tuple[int, ...]
+    offset_m: float = 0.0
+    drift_m_s: float = 0.0
+    offset_sigma_m: float = 0.0
+    drift_sigma_m_s: float = 0.0
+    realisation: BiasRealisation = BiasRealisation.FIXED
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class FilterSettings:
     """The on-board filter: a-priori covariance, process noise, integration, bias handling."""
 
@@ -101,6 +123,7 @@ class FilterSettings:
     substeps: int = 1  # fixed 8th-order steps per measurement interval
     residual_limit_sigma: float = 1e3  # |nu| > limit sqrt(S) flags the run diverged
     bias_strategy: BiasStrategy = BiasStrategy.NEGLECTED
+    clock_strategy: BiasStrategy = BiasStrategy.NEGLECTED  # for CampaignSetup.clocks
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,14 +156,120 @@ class CampaignSetup:
     initial_states_si: np.ndarray  # (n_spacecraft, 6)
     duration_s: float
     observables: tuple[CampaignObservable, ...]
+    clocks: tuple[CampaignClock, ...] = ()
     filter: FilterSettings = field(default_factory=FilterSettings)
     monte_carlo: MonteCarloSettings = field(default_factory=MonteCarloSettings)
     after_day: float = 6.0  # statistics "after day N" (paper: day 6)
     requirement: Requirement | None = None
 
 
-def _observable_name_bias(obs: CampaignObservable) -> str:
-    return f"{obs.name}.bias"
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ModelParameter:
+    """A constant parameter of the measurement model: an observable's bias or a clock's offset
+    or drift, and how the filter treats it.
+
+    ``terms`` lists ``(observable index, c0, c1)``: the parameter enters that observable with
+    the partial ``c0 + c1 t`` (t since the a-priori epoch, s). ``value`` is its true value
+    (every run, plus ``sigma`` times a standard normal when ``realisation`` is gaussian).
+    """
+
+    name: str  # e.g. "LUMIO-LPF.range.bias", "LUMIO-LPF.clock_drift"
+    kind: str  # "bias", "clock_offset" or "clock_drift"
+    unit: str
+    sigma: float
+    value: float
+    strategy: BiasStrategy
+    realisation: BiasRealisation
+    terms: tuple[tuple[int, float, float], ...]
+
+
+def model_parameters(setup: CampaignSetup) -> tuple[ModelParameter, ...]:
+    """Return the campaign's realised measurement-model parameters in state order: the
+    observables' biases (those with a value or a sigma), then each clock's offset (if it has a
+    range to act on) and drift."""
+    out = []
+    fs = setup.filter
+    for j, o in enumerate(setup.observables):
+        if o.bias_sigma > 0 or o.bias != 0:
+            out.append(
+                ModelParameter(
+                    name=f"{o.name}.bias",
+                    kind="bias",
+                    unit=o.unit,
+                    sigma=o.bias_sigma,
+                    value=o.bias,
+                    strategy=fs.bias_strategy,
+                    realisation=o.bias_realisation,
+                    terms=((j, 1.0, 0.0),),
+                )
+            )
+    for clock in setup.clocks:
+        ranges = [j for j in clock.observables if _is_range(setup.observables[j])]
+        if ranges and (clock.offset_sigma_m > 0 or clock.offset_m != 0):
+            out.append(
+                ModelParameter(
+                    name=f"{clock.name}.clock_offset",
+                    kind="clock_offset",
+                    unit="m",
+                    sigma=clock.offset_sigma_m,
+                    value=clock.offset_m,
+                    strategy=fs.clock_strategy,
+                    realisation=clock.realisation,
+                    terms=tuple((j, 1.0, 0.0) for j in ranges),
+                )
+            )
+        if clock.drift_sigma_m_s > 0 or clock.drift_m_s != 0:
+            terms = tuple(
+                (j, 0.0, 1.0) if _is_range(setup.observables[j]) else (j, 1.0, 0.0)
+                for j in clock.observables
+            )
+            out.append(
+                ModelParameter(
+                    name=f"{clock.name}.clock_drift",
+                    kind="clock_drift",
+                    unit="m/s",
+                    sigma=clock.drift_sigma_m_s,
+                    value=clock.drift_m_s,
+                    strategy=fs.clock_strategy,
+                    realisation=clock.realisation,
+                    terms=terms,
+                )
+            )
+    return tuple(out)
+
+
+def _is_range(obs: CampaignObservable) -> bool:
+    return obs.spec.observable is Observable.RANGE
+
+
+def parameter_partials(
+    parameters: tuple[ModelParameter, ...], m: int, t_s: np.ndarray
+) -> np.ndarray:
+    """Return ``(K, m, p)``: each parameter's partial of each observable at epochs ``t_s``."""
+    out = np.zeros((t_s.size, m, len(parameters)))
+    for p, par in enumerate(parameters):
+        for j, c0, c1 in par.terms:
+            out[:, j, p] = c0 + c1 * t_s
+    return out
+
+
+def _term_tables(
+    parameters: tuple[ModelParameter, ...], m: int, first_index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The filter kernel's ``(m, E)`` indices and ``(m, E, 2)`` coefficients of ``parameters``,
+    numbered from ``first_index`` (batch_filter.parameter_terms)."""
+    slots = [[] for _ in range(m)]
+    for p, par in enumerate(parameters):
+        for j, c0, c1 in par.terms:
+            slots[j].append((first_index + p, c0, c1))
+    width = max(1, max(len(row) for row in slots))
+    idx = np.full((m, width), -1, dtype=np.int64)
+    coef = np.zeros((m, width, 2))
+    for j, row in enumerate(slots):
+        for e, (i, c0, c1) in enumerate(row):
+            idx[j, e] = i
+            coef[j, e] = (c0, c1)
+    return idx, coef
 
 
 def measurement_grid(setup: CampaignSetup) -> np.ndarray:
@@ -195,14 +324,18 @@ class CampaignInputs:
     obs_a: np.ndarray
     obs_b: np.ndarray
     kind: np.ndarray
-    obs_est: np.ndarray
-    obs_con: np.ndarray
+    obs_est: np.ndarray  # (m, E) state index of each estimated-parameter term, -1: none
+    obs_est_coef: np.ndarray  # (m, E, 2) its partial c0 + c1 t
+    obs_con: np.ndarray  # (m, E') index in the consider vector of each term, -1: none
+    obs_con_coef: np.ndarray  # (m, E', 2)
     q_value: np.ndarray  # (n_sc,)
     q_form: int
     true_params: np.ndarray  # (R, p)
     param_names: tuple[str, ...]
     param_units: tuple[str, ...]
     seed: int
+    parameters: tuple[ModelParameter, ...] = ()  # every realised one (model_parameters)
+    true_parameters: np.ndarray | None = None  # (R, len(parameters))
 
 
 def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> CampaignInputs:
@@ -231,31 +364,24 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     sigma = _sigma_per_epoch(setup, truth[:, 1:])
     avail = availability(setup, t_meas, truth[:, 1:])
 
-    # filter state layout and bias handling
-    strategy = fs.bias_strategy
-    biased = [j for j, o in enumerate(setup.observables) if o.bias_sigma > 0 or o.bias != 0]
+    # filter state layout: states, then the estimated parameters; considered ones apart
+    parameters = model_parameters(setup)
+    estimated = tuple(p for p in parameters if p.strategy is BiasStrategy.ESTIMATED)
+    considered = tuple(p for p in parameters if p.strategy is BiasStrategy.CONSIDERED)
     n_dyn = 6 * n_sc
-    obs_est = np.full(m, -1, dtype=np.int64)
-    obs_con = np.full(m, -1, dtype=np.int64)
-    param_names: list[str] = []
-    param_units: list[str] = []
-    if strategy is BiasStrategy.ESTIMATED:
-        for p, j in enumerate(biased):
-            obs_est[j] = n_dyn + p
-            param_names.append(_observable_name_bias(setup.observables[j]))
-            param_units.append(setup.observables[j].unit)
-    elif strategy is BiasStrategy.CONSIDERED:
-        for p, j in enumerate(biased):
-            obs_con[j] = p
-    n = n_dyn + len(param_names)
-    q = int((obs_con >= 0).sum())
+    obs_est, obs_est_coef = _term_tables(estimated, m, n_dyn)
+    obs_con, obs_con_coef = _term_tables(considered, m, 0)
+    param_names = [p.name for p in estimated]
+    param_units = [p.unit for p in estimated]
+    n = n_dyn + len(estimated)
+    q = len(considered)
     sd = np.concatenate(
         [
             np.tile([fs.position_sigma_m] * 3 + [fs.velocity_sigma_m_s] * 3, n_sc),
-            [setup.observables[j].bias_sigma for j in biased] if param_names else [],
+            [p.sigma for p in estimated],
         ]
     )
-    B = np.diag([setup.observables[j].bias_sigma ** 2 for j in biased]) if q else np.zeros((0, 0))
+    B = np.diag([p.sigma**2 for p in considered]) if q else np.zeros((0, 0))
     q_value = (
         np.zeros(n_sc)
         if not fs.process_noise
@@ -282,6 +408,9 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     x0 = np.zeros((n_runs, n))
     y = np.empty((n_runs, K, m))
     true_bias = np.zeros((n_runs, m))
+    clock_params = tuple(p for p in parameters if p.kind != "bias")
+    true_clock = np.zeros((n_runs, len(clock_params)))
+    clock_partials = parameter_partials(clock_params, m, t_meas)  # (K, m, c)
     err_sd = np.tile([mc.initial_position_error_m] * 3 + [mc.initial_velocity_error_m_s] * 3, n_sc)
     for i, seq in enumerate(run_seqs):  # one generator per run: reproducible run by run
         g_init, g_noise, g_bias = (np.random.default_rng(c) for c in seq.spawn(3))
@@ -291,8 +420,22 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
             true_bias[i, j] = o.bias + (
                 o.bias_sigma * g_bias.standard_normal() if gaussian else 0.0
             )
+        for c, par in enumerate(clock_params):  # after the biases: their draws are unchanged
+            gaussian = par.realisation is BiasRealisation.GAUSSIAN
+            true_clock[i, c] = par.value + (par.sigma * g_bias.standard_normal() if gaussian else 0.0)
         y[i] = true_obs + true_bias[i] + sigma * g_noise.standard_normal((K, m))
+        if clock_params:
+            y[i] += clock_partials @ true_clock[i]
     y[:, ~avail] = np.nan
+    # true value of every parameter, in model_parameters order
+    true_parameters = np.zeros((n_runs, len(parameters)))
+    clock_column = iter(range(len(clock_params)))
+    for p, par in enumerate(parameters):
+        if par.kind == "bias":
+            true_parameters[:, p] = true_bias[:, par.terms[0][0]]
+        else:
+            true_parameters[:, p] = true_clock[:, next(clock_column)]
+    est_cols = [p for p, par in enumerate(parameters) if par.strategy is BiasStrategy.ESTIMATED]
     return CampaignInputs(
         t_all=t_all,
         t_meas=t_meas,
@@ -309,13 +452,17 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         obs_b=np.array([o.spec.transponder for o in setup.observables], dtype=np.int64),
         kind=kind,
         obs_est=obs_est,
+        obs_est_coef=obs_est_coef,
         obs_con=obs_con,
+        obs_con_coef=obs_con_coef,
         q_value=q_value,
         q_form=q_form,
-        true_params=true_bias[:, biased] if param_names else np.zeros((n_runs, 0)),
+        true_params=true_parameters[:, est_cols],
         param_names=tuple(param_names),
         param_units=tuple(param_units),
         seed=int(seed),
+        parameters=parameters,
+        true_parameters=true_parameters,
     )
 
 
@@ -376,7 +523,9 @@ class BoundModel:
     process_noise : np.ndarray | None
         ``(n + p, n + p)`` (uniform grid) or ``(K, n + p, n + p)`` ``Q_k``; None when zero.
     parameter_partials : np.ndarray | None
-        ``(m, p)`` 1 where an observable carries a bias the filter estimates or considers.
+        ``(m, p)`` or, when a partial varies in time (a clock drift on a range), ``(K, m, p)``:
+        the partials of each observable with respect to the parameters the filter estimates or
+        considers (a bias: 1).
     parameter_names, parameter_units : tuple[str, ...]
         ``(p,)`` e.g. ``"LUMIO-LPF.range.bias"``, ``"m"``.
     """
@@ -393,16 +542,18 @@ def bound_model(
 ) -> BoundModel:
     """Return the prior, process noise and bias parameters of a campaign's CRLB.
 
-    A bias the filter estimates or considers is a constant parameter of the bound with the
-    a-priori sigma of the ``bias`` section (the bound of the joint problem; for a considered
-    bias, the states' block is the bound with the bias as a nuisance parameter); a neglected
-    bias is absent from the bound. Q is the filter's (:func:`process_noise_covariance`).
+    A bias or clock parameter the filter estimates or considers is a constant parameter of the
+    bound with the a-priori sigma of the ``bias`` section (the bound of the joint problem; for a
+    considered one, the states' block is the bound with it as a nuisance parameter); a
+    neglected one is absent from the bound. Q is the filter's (:func:`process_noise_covariance`).
     """
     n_sc = len(setup.spacecraft)
     n_dyn = 6 * n_sc
     m = len(setup.observables)
-    biased = [j for j in range(m) if inputs.obs_est[j] >= 0 or inputs.obs_con[j] >= 0]
-    p = len(biased)
+    bound_parameters = tuple(
+        par for par in inputs.parameters if par.strategy is not BiasStrategy.NEGLECTED
+    )
+    p = len(bound_parameters)
     mc = setup.monte_carlo
     if prior is CrlbPrior.MONTE_CARLO:
         sd = np.tile([mc.initial_position_error_m] * 3 + [mc.initial_velocity_error_m_s] * 3, n_sc)
@@ -411,10 +562,11 @@ def bound_model(
         P0_dyn = inputs.P0[:n_dyn, :n_dyn]
     P0 = np.zeros((n_dyn + p, n_dyn + p))
     P0[:n_dyn, :n_dyn] = P0_dyn
-    partials = np.zeros((m, p))
-    for q, j in enumerate(biased):
-        P0[n_dyn + q, n_dyn + q] = setup.observables[j].bias_sigma ** 2
-        partials[j, q] = 1.0
+    for q, par in enumerate(bound_parameters):
+        P0[n_dyn + q, n_dyn + q] = par.sigma**2
+    partials = parameter_partials(bound_parameters, m, inputs.t_meas)
+    if not any(c1 for par in bound_parameters for _, _, c1 in par.terms):
+        partials = partials[0]  # constant: (m, p)
     Q = None
     if np.any(inputs.q_value > 0):
         form = setup.filter.process_noise_form
@@ -433,8 +585,8 @@ def bound_model(
         initial_covariance=P0,
         process_noise=Q,
         parameter_partials=partials if p else None,
-        parameter_names=tuple(_observable_name_bias(setup.observables[j]) for j in biased),
-        parameter_units=tuple(setup.observables[j].unit for j in biased),
+        parameter_names=tuple(par.name for par in bound_parameters),
+        parameter_units=tuple(par.unit for par in bound_parameters),
     )
 
 
@@ -531,6 +683,8 @@ def run_campaign(
             nees[lo:hi],
             status[lo:hi],
             fail[lo:hi],
+            obs_est_coef=inp.obs_est_coef,
+            obs_con_coef=inp.obs_con_coef,
         )
         if on_progress is not None:
             on_progress(hi, n_runs)
@@ -564,6 +718,10 @@ def run_campaign(
         summary=summary,
         # the bound of the filter's states (a considered bias is a parameter of the bound only)
         crlb_sigmas=crlb.sigmas[:, :n],
+        parameter_names=tuple(p.name for p in inp.parameters),
+        parameter_units=tuple(p.unit for p in inp.parameters),
+        parameter_strategies=tuple(p.strategy.value for p in inp.parameters),
+        true_parameters=inp.true_parameters,
     )
 
 

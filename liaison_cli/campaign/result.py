@@ -75,6 +75,12 @@ class CampaignResult:
         ``(K, m)`` noise 1-sigma used to simulate and to weight each measurement.
     true_bias : np.ndarray
         ``(n_runs, m)`` the constant bias realised in each run's measurements.
+    parameter_names, parameter_units, parameter_strategies : tuple[str, ...]
+        The measurement-model parameters realised in the measurements (biases, clock offsets
+        and drifts; campaign.monte_carlo.model_parameters), their units and how the filter
+        treats each (neglected, estimated, considered); empty when there are none.
+    true_parameters : np.ndarray
+        ``(n_runs, n_parameters)`` their true values in each run.
     status, fail_epoch : np.ndarray
         ``(n_runs,)`` int8 STATUS_* and int index of the failing epoch (-1 if none).
     seed : int
@@ -109,6 +115,10 @@ class CampaignResult:
     elapsed_s: float
     summary: CampaignSummary
     crlb_sigmas: np.ndarray | None = None
+    parameter_names: tuple[str, ...] = ()
+    parameter_units: tuple[str, ...] = ()
+    parameter_strategies: tuple[str, ...] = ()
+    true_parameters: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def n_runs(self) -> int:

@@ -30,7 +30,7 @@ STATUS_DIVERGED = 2
 Q_FORM_PAPER = 0  # Q_vel = sigma^2 dt^2 (Hill 2008, the paper's Q_m); sigma in m/s^2
 Q_FORM_CONTINUOUS = 1  # Q_vel = q dt (continuous white acceleration); q in m^2/s^3
 
-_H_MAX = 13  # nonzeros of one measurement partial: range-rate 12, plus an estimated bias
+_H_DYN = 12  # nonzero state partials of one measurement (range-rate), before its parameters
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
 RUN_LANES = 4
 
@@ -179,10 +179,15 @@ def _all_finite(x):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _measurement_partial(x, a, b, kind, ie, hidx, hval):
-    """Predicted value ``h(x)`` of a range (rate) between state blocks ``a`` and ``b`` (plus the
-    estimated bias at state index ``ie`` if ``ie >= 0``) and its nonzero partials: ``H[hidx[k]]
-    = hval[k]`` for ``k < nh``, in increasing index order when ``a < b``. Returns ``(h, nh)``."""
+def _measurement_partial(x, a, b, kind, est_idx, est_coef, dt_ref, hidx, hval):
+    """Predicted value ``h(x)`` of a range (rate) between state blocks ``a`` and ``b``, plus its
+    estimated parameters' terms, and its nonzero partials: ``H[hidx[k]] = hval[k]`` for
+    ``k < nh``. Returns ``(h, nh)``.
+
+    Parameter term ``e`` (``est_idx[e] >= 0``) has the partial ``est_coef[e, 0] + est_coef[e,
+    1] dt_ref`` (``dt_ref``: time since the a-priori epoch, s) and adds partial times
+    ``x[est_idx[e]]`` to ``h``: a constant bias (1, 0), a clock offset on a range (1, 0), a
+    clock drift on a range (0, 1) or on a range-rate (1, 0)."""
     dr0 = x[a] - x[b]
     dr1 = x[a + 1] - x[b + 1]
     dr2 = x[a + 2] - x[b + 2]
@@ -210,18 +215,41 @@ def _measurement_partial(x, a, b, kind, ie, hidx, hval):
         hval[6], hval[7], hval[8] = -p0, -p1, -p2
         hval[9], hval[10], hval[11] = -u0, -u1, -u2
         nh = 12
-    if ie >= 0:
-        h += x[ie]
-        hidx[nh] = ie
-        hval[nh] = 1.0
-        nh += 1
+    for e in range(est_idx.shape[0]):
+        ie = est_idx[e]
+        if ie >= 0:
+            p = est_coef[e, 0] + est_coef[e, 1] * dt_ref
+            h += p * x[ie]
+            hidx[nh] = ie
+            hval[nh] = p
+            nh += 1
     return h, nh
 
 
+@numba.njit(cache=True)
+def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
+    """The consider parameters' terms of one measurement (as :func:`_measurement_partial`'s
+    estimated ones): ``N[cidx[a]] = cval[a]`` for ``a < nc``. Returns ``(N b0, nc)``."""
+    nc = 0
+    nb = 0.0
+    for e in range(con_idx.shape[0]):
+        ic = con_idx[e]
+        if ic >= 0:
+            p = con_coef[e, 0] + con_coef[e, 1] * dt_ref
+            nb += p * b0[ic]
+            cidx[nc] = ic
+            cval[nc] = p
+            nc += 1
+    return nb, nc
+
+
 @numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _measurement_update(x, P, C, B, meas, h, R, ic, hidx, hval, nh, divergence_sigma, u, Kg, hC):
+def _measurement_update(
+    x, P, C, B, meas, h, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
+):
     """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the sparse
-    partial ``(hidx, hval, nh)``, consider column ``ic`` (-1: none) and noise variance ``R``.
+    partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval, nc``; ``nc = 0``: nothing
+    considered) and noise variance ``R``.
 
     With ``u = P H^T + C N^T``, ``S = H P H^T + 2 H C N^T + N B N^T + R`` and ``K = u / S``, the
     Joseph form ``(I - K H) P (I - K H)^T - (I - K H) C N^T K^T - K N C^T (I - K H)^T +
@@ -232,7 +260,10 @@ def _measurement_update(x, P, C, B, meas, h, R, ic, hidx, hval, nh, divergence_s
     """
     n = P.shape[0]
     q = C.shape[1]
-    nbn = B[ic, ic] if ic >= 0 else 0.0
+    nbn = 0.0
+    for a in range(nc):
+        for b in range(nc):
+            nbn += cval[a] * cval[b] * B[cidx[a], cidx[b]]
     hph = 0.0
     hcn = 0.0
     for i in range(n):
@@ -242,11 +273,14 @@ def _measurement_update(x, P, C, B, meas, h, R, ic, hidx, hval, nh, divergence_s
         u[i] = v
     for k in range(nh):
         hph += hval[k] * u[hidx[k]]
-        if ic >= 0:
-            hcn += hval[k] * C[hidx[k], ic]
-    if ic >= 0:
+        if nc > 0:
+            cn = 0.0
+            for a in range(nc):
+                cn += C[hidx[k], cidx[a]] * cval[a]
+            hcn += hval[k] * cn
+    for a in range(nc):
         for i in range(n):
-            u[i] += C[i, ic]
+            u[i] += C[i, cidx[a]] * cval[a]
     S = hph + 2.0 * hcn + nbn + R
     nu = meas - h
     if not (S > 0.0) or not np.isfinite(S):
@@ -268,7 +302,9 @@ def _measurement_update(x, P, C, B, meas, h, R, ic, hidx, hval, nh, divergence_s
             v = 0.0
             for k in range(nh):
                 v += hval[k] * C[hidx[k], j]
-            hC[j] = v + (B[ic, j] if ic >= 0 else 0.0)
+            for a in range(nc):
+                v += cval[a] * B[cidx[a], j]
+            hC[j] = v
         for i in range(n):
             for j in range(q):
                 C[i, j] -= Kg[i] * hC[j]
@@ -290,7 +326,9 @@ def _run_filter_kernel(
     obs_b,
     obs_kind,
     obs_est,
+    obs_est_coef,
     obs_con,
+    obs_con_coef,
     x0,
     P0,
     C0,
@@ -311,7 +349,8 @@ def _run_filter_kernel(
     fail_epoch,
     n_threads,
 ):
-    """The numba kernel of :func:`run_filter` (same arguments, then the thread count).
+    """The numba kernel of :func:`run_filter` (its arguments with the parameter terms as
+    ``(m, E)`` indices and ``(m, E, 2)`` coefficients, then the thread count).
 
     Runs are split into groups of at most ``min(RUN_LANES, LANES // n_sc)`` runs, as many groups
     as a multiple of ``n_threads`` when there are that many runs (threads get equal shares);
@@ -353,8 +392,10 @@ def _run_filter_kernel(
         T = np.empty((6, 6))
         Qs = np.empty((n_sc, 3))
         V = np.empty(6)
-        hidx = np.empty(_H_MAX, dtype=np.int64)
-        hval = np.empty(_H_MAX)
+        hidx = np.empty(_H_DYN + obs_est.shape[1], dtype=np.int64)
+        hval = np.empty(_H_DYN + obs_est.shape[1])
+        cidx = np.empty(obs_con.shape[1], dtype=np.int64)
+        cval = np.empty(obs_con.shape[1])
         u = np.empty(n)
         Kg = np.empty(n)
         hC = np.empty(q)
@@ -427,6 +468,7 @@ def _run_filter_kernel(
                     _time_update(P, C, Phi[rr], n_sc, T, V)
                     _add_process_noise(P, Qs)
                     # -- measurement updates, one scalar at a time
+                    dt_ref = t_s[k] - t_s[0]
                     for jo in range(n_obs):
                         meas = y[r, k - 1, jo]
                         if not np.isfinite(meas):
@@ -434,14 +476,39 @@ def _run_filter_kernel(
                             nis[r, k - 1, jo] = np.nan
                             continue
                         h, nh = _measurement_partial(
-                            x, 6 * obs_a[jo], 6 * obs_b[jo], obs_kind[jo], obs_est[jo], hidx, hval
+                            x,
+                            6 * obs_a[jo],
+                            6 * obs_b[jo],
+                            obs_kind[jo],
+                            obs_est[jo],
+                            obs_est_coef[jo],
+                            dt_ref,
+                            hidx,
+                            hval,
                         )
-                        ic = obs_con[jo]
-                        if ic >= 0:
-                            h += b0[ic]
+                        nb, nc = _consider_terms(
+                            obs_con[jo], obs_con_coef[jo], dt_ref, b0, cidx, cval
+                        )
+                        h += nb
                         R = sigma[k - 1, jo] * sigma[k - 1, jo]
                         nu, S_nu, ok = _measurement_update(
-                            x, P, C, B, meas, h, R, ic, hidx, hval, nh, divergence_sigma, u, Kg, hC
+                            x,
+                            P,
+                            C,
+                            B,
+                            meas,
+                            h,
+                            R,
+                            cidx,
+                            cval,
+                            nc,
+                            hidx,
+                            hval,
+                            nh,
+                            divergence_sigma,
+                            u,
+                            Kg,
+                            hC,
                         )
                         if not ok:
                             status[r] = STATUS_DIVERGED
@@ -492,6 +559,27 @@ def _run_filter_kernel(
                         nis[r, kk - 1, jo] = np.nan
 
 
+def parameter_terms(
+    index: np.ndarray, coef: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the kernel's ``(m, E)`` parameter indices and ``(m, E, 2)`` coefficients.
+
+    ``index`` is ``(m,)`` (one parameter per observable, -1: none) or ``(m, E)``; ``coef``
+    ``(m, E, 2)`` gives each term's partial ``coef[..., 0] + coef[..., 1] (t - t_0)`` (None:
+    constant partials of 1, additive biases).
+    """
+    idx = np.asarray(index, dtype=np.int64)
+    if idx.ndim == 1:
+        idx = idx[:, None]
+    if coef is None:
+        coef = np.zeros((*idx.shape, 2))
+        coef[..., 0] = 1.0
+    coef = np.asarray(coef, dtype=float)
+    if coef.shape != (*idx.shape, 2):
+        raise ValueError(f"parameter coefficients of shape {coef.shape}, expected {(*idx.shape, 2)}")
+    return np.ascontiguousarray(idx), np.ascontiguousarray(coef)
+
+
 def run_filter(
     model_id,
     params,
@@ -523,6 +611,10 @@ def run_filter(
     nees,
     status,
     fail_epoch,
+    *,
+    obs_est_coef=None,
+    obs_con_coef=None,
+    n_threads=None,
 ):
     """Run the filter for every run over epochs ``t_s[1:]``, writing into the output arrays.
 
@@ -537,9 +629,14 @@ def run_filter(
         ``(R, K, m)`` measurements per run at ``t_s[1:]`` (NaN: none).
     sigma
         ``(K, m)`` measurement noise sigmas.
-    obs_a, obs_b, obs_kind, obs_est, obs_con
-        ``(m,)`` per observable: the spacecraft at its two ends, its kind (``OBS_*``), the
-        state index of its estimated bias or -1, the index of its consider bias or -1.
+    obs_a, obs_b, obs_kind
+        ``(m,)`` per observable: the spacecraft at its two ends and its kind (``OBS_*``).
+    obs_est, obs_con
+        Per observable, the state indices of its estimated parameters and the indices of its
+        consider parameters: ``(m,)`` (one each at most, -1: none) or ``(m, E)``; with
+        ``obs_est_coef`` / ``obs_con_coef`` ``(m, E, 2)`` their partials (:func:`parameter_terms`;
+        default 1: constant additive biases). A clock drift on a range has the partial
+        ``t - t_s[0]``.
     x0
         ``(R, n)`` a-priori estimates.
     P0, C0, B, b0
@@ -560,6 +657,9 @@ def run_filter(
         ``(R, K+1)`` over all estimated states; ``status`` ``(R,)`` int8 (``STATUS_*``);
         ``fail_epoch`` ``(R,)`` the epoch where a run failed (-1 if none). A failed run's
         outputs are NaN from that epoch on.
+    n_threads
+        Numba threads to split the runs for (default: ``numba.get_num_threads()``); results
+        do not depend on it.
 
     Notes
     -----
@@ -569,6 +669,8 @@ def run_filter(
     centre, a link whose ends coincide) gives inf/NaN, which flags the run (integration failed
     or diverged) instead of raising.
     """
+    est_idx, est_coef = parameter_terms(obs_est, obs_est_coef)
+    con_idx, con_coef = parameter_terms(obs_con, obs_con_coef)
     _run_filter_kernel(
         model_id,
         params,
@@ -580,8 +682,10 @@ def run_filter(
         obs_a,
         obs_b,
         obs_kind,
-        obs_est,
-        obs_con,
+        est_idx,
+        est_coef,
+        con_idx,
+        con_coef,
         x0,
         P0,
         C0,
@@ -600,5 +704,5 @@ def run_filter(
         nees,
         status,
         fail_epoch,
-        numba.get_num_threads(),
+        numba.get_num_threads() if n_threads is None else int(n_threads),
     )

@@ -84,6 +84,10 @@ class Crosslink:
         Sigmas that replace the derived ones (m, m/s), or None.
     bias_range_m, bias_range_rate_m_s : float
         Constant additive biases of the measurements, m and m/s.
+    clock_offset_s, clock_drift_s_per_s : float
+        Relative clock error of the two ends at the epoch (s) and its rate (s/s): the
+        measurements gain ``c (offset + drift t)`` (range) and ``c drift`` (range-rate).
+        None: the link has no clock model.
     tracking_windows_s : tuple of (start_s, stop_s)
         Times the link may measure, s; empty means always.
     occultation_bodies : tuple[Primary, ...]
@@ -107,6 +111,8 @@ class Crosslink:
     given_sigma_range_rate_m_s: float | None = None
     bias_range_m: float = 0.0
     bias_range_rate_m_s: float = 0.0
+    clock_offset_s: float | None = None  # None: no clock model
+    clock_drift_s_per_s: float | None = None
     tracking_windows_s: tuple[tuple[float, float], ...] = ()
     occultation_bodies: tuple[Primary, ...] = (Primary.MOON, Primary.EARTH)
 

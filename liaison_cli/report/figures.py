@@ -193,9 +193,13 @@ def plot_bias_estimation(result: CampaignResult, *, run: int | None = None) -> F
         ax.plot(t_day, -3 * sig[run], "--", color="C3", lw=1.0)
         ax.set_ylabel(f"{name} error [{unit}]")
         observable = name.removesuffix(".bias")
-        if observable in result.observable_names:
+        true = None
+        if name in result.parameter_names:
+            true = result.true_parameters[:, result.parameter_names.index(name)]
+        elif observable in result.observable_names:
             true = result.true_bias[:, result.observable_names.index(observable)]
-            ax.set_title(f"{name}: true bias {np.mean(true):.4g} {unit} (mean over runs)")
+        if true is not None:
+            ax.set_title(f"{name}: true value {np.mean(true):.4g} {unit} (mean over runs)")
         ax.legend(loc="upper right")
         _finish_time_axis(ax, result.t_s)
         ax = axes[1, col]

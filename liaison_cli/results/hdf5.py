@@ -43,6 +43,7 @@ from liaison_cli.results.layout import (
     OBSERVABILITY_LAYOUT,
     OPTIONAL,
     PER_COMPONENT,
+    PER_MODEL_PARAMETER,
     PER_NORMALISATION,
     PER_OBSERVABILITY_STATE,
     PER_OBSERVABLE,
@@ -389,6 +390,7 @@ def read_campaign(path: str | os.PathLike, *, group: str | None = None) -> Store
             nees=read.floats("estimation/nees"),
             measurement_sigma=read.floats("measurements/sigma"),
             true_bias=read.floats("measurements/true_bias"),
+            **_read_parameters(file, read),
             status=read.array("runs/status").astype(np.int8),
             fail_epoch=read.array("runs/fail_epoch").astype(np.int64),
             seed=int(attrs["seed"]),
@@ -438,6 +440,18 @@ def read_summary(path: str | os.PathLike, *, group: str | None = None) -> Campai
         return _read_summary(file, path)
 
 
+def _read_parameters(file: h5py.File, read: Any) -> dict[str, Any]:
+    """The measurement-model parameters of a results file (none in files without them)."""
+    if "measurements/parameter_names" not in file:
+        return {}
+    return {
+        "parameter_names": read.strings("measurements/parameter_names"),
+        "parameter_units": read.strings("measurements/parameter_units"),
+        "parameter_strategies": read.strings("measurements/parameter_strategies"),
+        "true_parameters": read.floats("measurements/true_parameters"),
+    }
+
+
 # --------------------------------------------------------------------------- writing
 
 
@@ -459,12 +473,20 @@ def _check_result(result: CampaignResult) -> None:
         "status": ((R,), "(n_runs,)"),
         "fail_epoch": ((R,), "(n_runs,)"),
     }
+    if result.parameter_names:
+        P = len(result.parameter_names)
+        expected["true_parameters"] = ((R, P), "(n_runs, n_parameters)")
     problems = []
     for name, (shape, axes) in expected.items():
         got = np.shape(getattr(result, name))
         if got != shape:
             problems.append(f"{name} has shape {got}, expected {axes} = {shape}")
-    for names, units in (("state_names", "state_units"), ("observable_names", "observable_units")):
+    for names, units in (
+        ("state_names", "state_units"),
+        ("observable_names", "observable_units"),
+        ("parameter_names", "parameter_units"),
+        ("parameter_names", "parameter_strategies"),
+    ):
         if len(getattr(result, units)) != len(getattr(result, names)):
             problems.append(
                 f"{units} has {len(getattr(result, units))} entries, {names} has "
@@ -499,6 +521,7 @@ def _items(
         PER_STATE_PRODUCT: tuple(result.state_units),
         PER_OBSERVABLE: tuple(result.observable_units),
         PER_COMPONENT: COMPONENT_UNITS,
+        PER_MODEL_PARAMETER: tuple(result.parameter_units),
     }
     items: list[_Item] = []
 
@@ -538,6 +561,11 @@ def _items(
     add("measurements/nis", result.nis)
     add("measurements/sigma", result.measurement_sigma)
     add("measurements/true_bias", result.true_bias)
+    if result.parameter_names:
+        add("measurements/parameter_names", result.parameter_names)
+        add("measurements/parameter_units", result.parameter_units)
+        add("measurements/parameter_strategies", result.parameter_strategies)
+        add("measurements/true_parameters", result.true_parameters)
     codes = sorted(STATUS_NAMES)
     add(
         "runs/status",

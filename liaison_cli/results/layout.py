@@ -9,7 +9,8 @@ Conventions
 - ``axes`` names the axes in order, comma-separated: ``run`` (Monte Carlo run), ``time``
   (stored filter epoch, ``time/t_s``), ``measurement_time`` (``time/measurement_t_s``),
   ``state``, ``observable``, ``spacecraft``, ``component`` (x, y, z, vx, vy, vz), ``bound``
-  (lower, upper); ``scalar`` for a 0-d dataset.
+  (lower, upper), ``parameter`` (measurement-model parameter: bias, clock offset or drift);
+  ``scalar`` for a 0-d dataset.
 - ``units`` is never empty: ``"1"`` marks dimensionless numbers, indices, flags and text.
   An array whose last axis mixes units says ``"see <labels dataset>"``, and the writer appends
   the distinct units found, e.g. ``"see estimation/state_units (m, m/s)"``.
@@ -36,6 +37,7 @@ PER_STATE = "see estimation/state_units"
 PER_STATE_PRODUCT = "see estimation/state_units (row unit times column unit)"
 PER_OBSERVABLE = "see measurements/observable_units"
 PER_COMPONENT = "see truth/component_units"
+PER_MODEL_PARAMETER = "see measurements/parameter_units"
 #: Units of a per-parameter summary scalar: the parameter's entry in estimation/state_units.
 PER_PARAMETER = "unit of the parameter in estimation/state_units"
 
@@ -194,6 +196,18 @@ LAYOUT: dict[str, DatasetSpec] = {
     "measurements/true_bias": _spec(
         "run,observable", PER_OBSERVABLE, "constant bias realised in each run's measurements"
     ),
+    "measurements/parameter_names": _spec(
+        "parameter", "1", "measurement-model parameters: biases, clock offsets and drifts", "str"
+    ),
+    "measurements/parameter_units": _spec("parameter", "1", "units of each parameter", "str"),
+    "measurements/parameter_strategies": _spec(
+        "parameter", "1", "how the filter treats it: neglected, estimated or considered", "str"
+    ),
+    "measurements/true_parameters": _spec(
+        "run,parameter",
+        PER_MODEL_PARAMETER,
+        "true value of each parameter in each run (clocks range-equivalent: c dt, c d(dt)/dt)",
+    ),
     "runs/status": _spec(
         "run", "1", "run outcome code; attributes status_codes/status_names decode it", "int8"
     ),
@@ -236,13 +250,18 @@ LAYOUT: dict[str, DatasetSpec] = {
     },
 }
 
-#: Datasets a file may lack (written only on request, or absent from files written before
-#: the posterior CRLB was added).
+#: Datasets a file may lack (written only on request or when there is something to write
+#: (measurement-model parameters), or absent from files written before the posterior CRLB was
+#: added).
 OPTIONAL = frozenset(
     {
         "estimation/covariance",
         "estimation/crlb_sigmas",
         "summary/crlb_prior",
+        "measurements/parameter_names",
+        "measurements/parameter_units",
+        "measurements/parameter_strategies",
+        "measurements/true_parameters",
         *(f"summary/filter_efficiency/{{spacecraft}}/{name}" for name in FILTER_EFFICIENCY_FIELDS),
     }
 )

@@ -18,6 +18,7 @@ from liaison_cli import constants
 from liaison_cli.campaign.monte_carlo import (
     BiasRealisation,
     BiasStrategy,
+    CampaignClock,
     CampaignObservable,
     CampaignSetup,
     FilterSettings,
@@ -165,6 +166,8 @@ def build_crosslink(settings: LinkSettings) -> Crosslink:
         given_sigma_range_rate_m_s=settings.sigma_range_rate_m_s,
         bias_range_m=settings.bias_range_m,
         bias_range_rate_m_s=settings.bias_range_rate_m_s,
+        clock_offset_s=settings.clock_offset_s,
+        clock_drift_s_per_s=settings.clock_drift_s_per_s,
         tracking_windows_s=settings.tracking_windows_s,
         occultation_bodies=settings.occultation_bodies,
     )
@@ -287,6 +290,8 @@ def _link_record(link: Crosslink) -> dict[str, Any]:
         "given_sigma_range_rate_m_s": link.given_sigma_range_rate_m_s,
         "bias_range_m": link.bias_range_m,
         "bias_range_rate_m_s": link.bias_range_rate_m_s,
+        "clock_offset_s": link.clock_offset_s,
+        "clock_drift_s_per_s": link.clock_drift_s_per_s,
         "tracking_windows_s": [list(window) for window in link.tracking_windows_s],
         "occultation_bodies": [body.value for body in link.occultation_bodies],
         "uplink_carrier_hz": link.uplink.carrier_hz,
@@ -305,7 +310,9 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
     Every observable of every link becomes a filter measurement: its sigma follows the link
     budget (at the worst-case or the actual distance, as the link says) unless given; its true
     bias is the link's ``bias``; the ``bias.strategy`` decides whether the filter neglects,
-    estimates or considers it, with the a-priori sigma of the ``bias`` section.
+    estimates or considers it, with the a-priori sigma of the ``bias`` section. A link with a
+    ``clock`` gets a clock offset (if it measures range) and drift, treated as
+    ``bias.clock_strategy`` says (campaign.monte_carlo.CampaignClock).
     """
     simulation = assemble(scenario)
     if not simulation.links:
@@ -319,7 +326,15 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
     strategy = BiasStrategy(bias.strategy)
     realisation = BiasRealisation(bias.realisation)
     uses_sigma = strategy is not BiasStrategy.NEGLECTED or realisation is BiasRealisation.GAUSSIAN
+    clock_strategy = BiasStrategy(bias.clock_strategy or bias.strategy)
+    clock_realisation = BiasRealisation(bias.clock_realisation or bias.realisation)
+    clock_uses_sigma = (
+        clock_strategy is not BiasStrategy.NEGLECTED
+        or clock_realisation is BiasRealisation.GAUSSIAN
+    )
+    c = constants.SPEED_OF_LIGHT_M_S
     observables = []
+    clocks = []
     for i, link in enumerate(simulation.links):
         a = simulation.spacecraft_index(link.initiator)
         b = simulation.spacecraft_index(link.transponder)
@@ -338,6 +353,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             (primary_position_rot_nd(body, system.mass_ratio) * units.length_m, _BODY_RADII_M[body])
             for body in link.occultation_bodies
         )
+        first = len(observables)
         for measured in link.measurements:
             is_range = measured == "range"
             observables.append(
@@ -357,6 +373,18 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
                     bias_realisation=realisation,
                     tracking_windows_s=link.tracking_windows_s,
                     occulting_bodies=bodies,
+                )
+            )
+        if link.clock_offset_s is not None:  # the link has a `clock`
+            clocks.append(
+                CampaignClock(
+                    name=link.name,
+                    observables=tuple(range(first, len(observables))),
+                    offset_m=c * link.clock_offset_s,
+                    drift_m_s=c * link.clock_drift_s_per_s,
+                    offset_sigma_m=c * bias.sigma_clock_offset_s if clock_uses_sigma else 0.0,
+                    drift_sigma_m_s=c * bias.sigma_clock_drift_s_per_s if clock_uses_sigma else 0.0,
+                    realisation=clock_realisation,
                 )
             )
     f = settings.filter
@@ -379,6 +407,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         ),
         duration_s=scenario.duration_s,
         observables=tuple(observables),
+        clocks=tuple(clocks),
         filter=FilterSettings(
             position_sigma_m=f.position_sigma_m,
             velocity_sigma_m_s=f.velocity_sigma_m_s,
@@ -387,6 +416,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             substeps=f.substeps,
             residual_limit_sigma=f.residual_limit_sigma,
             bias_strategy=strategy,
+            clock_strategy=clock_strategy,
         ),
         monte_carlo=MonteCarloSettings(
             n_runs=mc.runs,
@@ -427,6 +457,16 @@ def campaign_parameters(scenario: Scenario, setup: CampaignSetup) -> dict[str, A
                 "bias_sigma": o.bias_sigma,
             }
             for o in setup.observables
+        ],
+        "clocks": [
+            {
+                "name": clock.name,
+                "offset_m": clock.offset_m,
+                "drift_m_s": clock.drift_m_s,
+                "offset_sigma_m": clock.offset_sigma_m,
+                "drift_sigma_m_s": clock.drift_sigma_m_s,
+            }
+            for clock in setup.clocks
         ],
     }
     return record

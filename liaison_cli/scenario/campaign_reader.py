@@ -120,18 +120,38 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
 
 def _read_bias(r: Reader, value: Any) -> BiasSectionSettings | None:
     path = "bias"
+    strategies = ("neglected", "estimated", "considered")
     m = r.mapping(
-        value, path, ("strategy",), ("sigma_range_m", "sigma_range_rate_m_s", "realisation")
+        value,
+        path,
+        ("strategy",),
+        (
+            "sigma_range_m",
+            "sigma_range_rate_m_s",
+            "realisation",
+            "clock_strategy",
+            "clock_realisation",
+            "sigma_clock_offset_s",
+            "sigma_clock_drift_s_per_s",
+        ),
     )
     if m is None:
         return None
     n_before = len(r.issues)
     out: dict[str, Any] = {
-        "strategy": r.choice(m, path, "strategy", ("neglected", "estimated", "considered")),
+        "strategy": r.choice(m, path, "strategy", strategies),
         "realisation": r.choice(m, path, "realisation", ("fixed", "gaussian")),
         "sigma_range_m": r.number(m, path, "sigma_range_m", "a positive sigma (m)", _positive),
         "sigma_range_rate_m_s": r.number(
             m, path, "sigma_range_rate_m_s", "a positive sigma (m/s)", _positive
+        ),
+        "clock_strategy": r.choice(m, path, "clock_strategy", strategies),
+        "clock_realisation": r.choice(m, path, "clock_realisation", ("fixed", "gaussian")),
+        "sigma_clock_offset_s": r.number(
+            m, path, "sigma_clock_offset_s", "a positive clock-offset sigma (s)", _positive
+        ),
+        "sigma_clock_drift_s_per_s": r.number(
+            m, path, "sigma_clock_drift_s_per_s", "a positive clock-drift sigma (s/s)", _positive
         ),
     }
     if len(r.issues) > n_before:

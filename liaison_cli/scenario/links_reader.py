@@ -52,6 +52,7 @@ _LINK_OPTIONAL = (
     "light_time",
     "sigma",
     "bias",
+    "clock",
     "tracking_windows_s",
     "occultation_bodies",
 )
@@ -198,10 +199,13 @@ def _read_link(
         r.add(join_path(path, "light_time"), expected, "true", "this link measures no range")
     sigma = _read_sigma(r, m.get("sigma", MISSING), join_path(path, "sigma"), measurements)
     bias = _read_bias(r, m.get("bias", MISSING), join_path(path, "bias"), measurements)
+    clock = _read_clock(r, m.get("clock", MISSING), join_path(path, "clock"))
     windows = _read_windows(r, m.get("tracking_windows_s", MISSING), path, duration_s)
     bodies = _read_bodies(r, m.get("occultation_bodies", MISSING), path)
     values = (initiator, transponder, name, uplink, downlink, measurements, ranging, doppler)
-    if len(r.issues) > n_issues or None in (*values, cadence_s, sigma, bias, windows, bodies):
+    if len(r.issues) > n_issues or None in (
+        *values, cadence_s, sigma, bias, clock, windows, bodies
+    ):
         return None
     return LinkSettings(
         name=name,
@@ -219,6 +223,8 @@ def _read_link(
         sigma_range_rate_m_s=sigma[2],
         bias_range_m=bias[0],
         bias_range_rate_m_s=bias[1],
+        clock_offset_s=clock[0],
+        clock_drift_s_per_s=clock[1],
         tracking_windows_s=windows,
         occultation_bodies=bodies,
     )
@@ -375,6 +381,25 @@ def _read_bias(
         else 0.0
     )
     return None if range_m is None or rate_m_s is None else (range_m, rate_m_s)
+
+
+def _read_clock(
+    r: Reader, value: Any, path: str
+) -> tuple[float | None, float | None] | None:
+    """``clock: {offset_s, drift_s_per_s}``: the relative clock error of the link's ends
+    ((None, None): the link has no clock model)."""
+    if value is MISSING:
+        return None, None
+    m = r.mapping(value, path, (), ("offset_s", "drift_s_per_s"))
+    if m is None:
+        return None
+    offset = r.number(m, path, "offset_s", "a finite clock offset (s)") if "offset_s" in m else 0.0
+    drift = (
+        r.number(m, path, "drift_s_per_s", "a finite clock drift (s/s)")
+        if "drift_s_per_s" in m
+        else 0.0
+    )
+    return None if offset is None or drift is None else (offset, drift)
 
 
 def _check_observable_keys(

@@ -300,6 +300,11 @@ class LinkSettings:
         Given sigmas (m, m/s) that replace the derived ones; None keeps the derived one.
     bias_range_m, bias_range_rate_m_s : float
         Constant additive measurement biases, m and m/s (0 by default).
+    clock_offset_s, clock_drift_s_per_s : float
+        Relative clock error of the link's two ends at the epoch, s, and its rate, s/s (0 by
+        given, each 0 if omitted; None: no ``clock``, no clock parameters): adds ``c (offset +
+        drift t)`` to the ranges and ``c drift`` to the range-rates
+        (campaign.monte_carlo.CampaignClock).
     tracking_windows_s : tuple of (start_s, stop_s)
         Times the link may measure, s since the epoch; empty means always.
     occultation_bodies : tuple[Primary, ...]
@@ -323,6 +328,8 @@ class LinkSettings:
     bias_range_rate_m_s: float
     tracking_windows_s: tuple[tuple[float, float], ...]
     occultation_bodies: tuple[Primary, ...]
+    clock_offset_s: float | None = None  # None: no clock model
+    clock_drift_s_per_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -383,12 +390,17 @@ class FilterSectionSettings:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BiasSectionSettings:
-    """``bias:``: the filter's strategy for the links' constant biases, and their a-priori sigma."""
+    """``bias:``: the filter's strategy for the links' constant biases and clock errors, and
+    their a-priori sigmas (not from the paper: our defaults; the paper's bias is 10 m)."""
 
     strategy: str = "neglected"  # neglected | estimated | considered
     sigma_range_m: float = 10.0
     sigma_range_rate_m_s: float = 1e-4
-    realisation: str = "fixed"  # fixed | gaussian
+    realisation: str = "fixed"  # fixed | gaussian (biases and clocks)
+    clock_strategy: str | None = None  # None: the same as `strategy`
+    clock_realisation: str | None = None  # None: the same as `realisation`
+    sigma_clock_offset_s: float = 1e-7  # 30 m of range
+    sigma_clock_drift_s_per_s: float = 1e-12  # 0.3 mm/s of range-rate
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -120,8 +120,39 @@ def test_plots_are_written_next_to_the_results(tmp_path):
     assert "requirement" in result.stdout and "NEES" in result.stdout
 
 
+def test_clock_parameters_reach_the_results_file(tmp_path):
+    """A link clock the filter estimates: two more states, and the realised clock with its
+    units and strategy in the file (plain h5py)."""
+    path = short(tmp_path, hours=2.0)
+    text = path.read_text()
+    marker = "    sigma: {noise_distance: worst_case}"
+    text = text.replace(marker, "    clock: {offset_s: 1.0e-7, drift_s_per_s: 1.0e-12}\n" + marker)
+    text = text.replace("  strategy: neglected ", "  clock_strategy: estimated\n  strategy: neglected ")
+    path.write_text(text)
+    out = tmp_path / "r.h5"
+    data = _run(str(path), "-o", str(out), "--no-plots")
+    assert data["diverged_runs"] == 0
+    stored = read_campaign(out).result
+    assert stored.state_names[-2:] == ("LUMIO-LPF.clock_offset", "LUMIO-LPF.clock_drift")
+    assert stored.state_units[-2:] == ("m", "m/s")
+    with h5py.File(out, "r") as f:
+        names = [n.decode() for n in f["measurements/parameter_names"][()]]
+        assert names == ["LUMIO-LPF.clock_offset", "LUMIO-LPF.clock_drift"]
+        true = f["measurements/true_parameters"]
+        assert true.attrs["units"] == "see measurements/parameter_units (m, m/s)"
+        c = 299_792_458.0
+        np.testing.assert_allclose(true[()], [[c * 1e-7, c * 1e-12]] * 4, rtol=1e-15)
+
+
 @pytest.mark.parametrize(
-    "key_path", ["bias.strategy", "monte_carlo.runs", "filter.process_noise.sigma_m_s2"]
+    "key_path",
+    [
+        "bias.strategy",
+        "monte_carlo.runs",
+        "filter.process_noise.sigma_m_s2",
+        "bias.clock_strategy",
+        "bias.sigma_clock_drift_s_per_s",
+    ],
 )
 def test_bad_campaign_values_exit_2_with_their_key_path(tmp_path, key_path):
     path = short(tmp_path)
@@ -130,6 +161,14 @@ def test_bad_campaign_values_exit_2_with_their_key_path(tmp_path, key_path):
         "bias.strategy": ("strategy: neglected", "strategy: neglectd"),
         "monte_carlo.runs": ("runs: 4 ", "runs: -3 "),
         "filter.process_noise.sigma_m_s2": ("sigma_m_s2: 0.0", "sigma_m_s2: lots"),
+        "bias.clock_strategy": (
+            "strategy: neglected ",
+            "clock_strategy: kalman\n  strategy: neglected ",
+        ),
+        "bias.sigma_clock_drift_s_per_s": (
+            "strategy: neglected ",
+            "sigma_clock_drift_s_per_s: -1.0\n  strategy: neglected ",
+        ),
     }[key_path]
     path.write_text(text.replace(*bad))
     result = runner.invoke(app, ["run", str(path), "-o", str(tmp_path / "r.h5")])

@@ -13,6 +13,8 @@ differences). Each equivalence test measures that floor and allows ten times it.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 import pytest
@@ -537,9 +539,9 @@ def test_grouping_and_layout_do_not_change_results(earth_moon, paper_states):
     """Bit-identical outputs whatever the thread count (hence grouping), whether runs come one
     call at a time, and for non-contiguous inputs and outputs (slices of larger arrays)."""
     problem = _problem(earth_moon, paper_states, runs=9, hours=1.0, mode="estimated", bias_m=3.0)
-    base = _run(bf._run_filter_kernel, problem, 2)
+    base = _run(functools.partial(bf.run_filter, n_threads=2), problem)
     for n_threads in (1, 3, 8):
-        other = _run(bf._run_filter_kernel, problem, n_threads)
+        other = _run(functools.partial(bf.run_filter, n_threads=n_threads), problem)
         for k in _OUTPUTS:
             np.testing.assert_array_equal(other[k], base[k], err_msg=f"{k}, {n_threads} threads")
     one_by_one = _fresh_outputs(problem)

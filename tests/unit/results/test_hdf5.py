@@ -181,6 +181,10 @@ def _synthetic_result(
         elapsed_s=12.5,
         summary=summary,
         crlb_sigmas=0.9 * (1.0 + 20.0 * np.exp(-t_s / 86400.0))[:, None] * scale,
+        parameter_names=("LUMIO-LPF.range.bias", "LUMIO-LPF.clock_drift"),
+        parameter_units=("m", "m/s"),
+        parameter_strategies=("estimated", "considered"),
+        true_parameters=rng.normal(0.0, 1.0, (n_runs, 2)),
     )
 
 

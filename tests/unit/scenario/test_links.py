@@ -194,6 +194,16 @@ def test_other_link_options():
     assert load_scenario_text(_link(occultation_bodies="[]")).links[0].occultation_bodies == ()
 
 
+def test_clock_of_a_link():
+    """``clock`` in s and s/s; an omitted key is 0, an omitted ``clock`` is no clock model."""
+    (link,) = load_scenario_text(_link(clock="{offset_s: 1.0e-7, drift_s_per_s: -2.0e-12}")).links
+    assert (link.clock_offset_s, link.clock_drift_s_per_s) == (1.0e-7, -2.0e-12)
+    (link,) = load_scenario_text(_link(clock="{drift_s_per_s: 1.0e-12}")).links
+    assert (link.clock_offset_s, link.clock_drift_s_per_s) == (0.0, 1.0e-12)
+    (link,) = load_scenario_text(_link()).links
+    assert (link.clock_offset_s, link.clock_drift_s_per_s) == (None, None)
+
+
 def test_range_rate_link_needs_no_ranging():
     (link,) = load_scenario_text(_link(measurements="[range_rate]", ranging=None)).links
     assert link.ranging.method is RangingMethod.PN  # the paper default, for the report only
@@ -272,6 +282,9 @@ def test_every_problem_of_a_link_is_collected():
         ({"sigma": "{range_m: -1}"}, "links[0].sigma.range_m", None),
         ({"sigma": "{range_rate_m_s: 1e-3}"}, "links[0].sigma.range_rate_m_s", "measurements"),
         ({"bias": "{range_rate_m_s: 1e-3}"}, "links[0].bias.range_rate_m_s", "measurements"),
+        ({"clock": "{offset_s: fast}"}, "links[0].clock.offset_s", None),
+        ({"clock": "{drift_ppb: 1}"}, "links[0].clock.drift_ppb", None),
+        ({"clock": "1e-7"}, "links[0].clock", None),
         ({"measurements": "[range_rate]", "light_time": "true"}, "links[0].light_time", None),
         ({"light_time": "1"}, "links[0].light_time", None),
         ({"measurements": "[range, range]"}, "links[0].measurements[1]", None),
