@@ -19,10 +19,10 @@ campaign
 sweep
     ``liaison sweep`` (a subprocess, as a user runs it) of N cases of the paper baseline
     (14 days, R runs each; the range sigma 1, 1.73, 3, 5.2, ... m, so every case does the same
-    work) with ``--workers 1`` (in-process, numba's default threads) against ``--workers 2``
-    (two spawned workers, one numba thread each), and against ``--workers 1`` on one core
-    (``NUMBA_NUM_THREADS=1``); medians of the wall time over alternated repeats
-    (``--sweep-cases N --sweep-runs R``, default 4 and 20).
+    work) with ``--workers 1`` (one core) against ``--workers 2`` (this process and a spawned
+    worker, one numba thread each), and ``--workers 2`` against ``--workers 1 --threads 2``
+    (one case at a time on both cores by numba threads); medians and minima of the wall time
+    over alternated repeats (``--sweep-cases N --sweep-runs R``, default 4 and 20).
 """
 
 from __future__ import annotations
@@ -158,13 +158,13 @@ def bench_sweep(repeats: int, n_cases: int, runs: int) -> list[tuple[str, float,
 
     repo = Path(__file__).resolve().parents[1]
     sigmas = ", ".join(f"{3.0 ** (i / 2):.3g}" for i in range(n_cases))
-    # (label, --workers, extra environment): the one-core line shows what the pool scales
+    # (label, extra options): --workers 1 is one core, the baseline of the pool's speed-up
     configs = (
-        ("--workers 1 (numba's default threads)", 1, {}),
-        ("--workers 1, NUMBA_NUM_THREADS=1 (one core)", 1, {"NUMBA_NUM_THREADS": "1"}),
-        ("--workers 2 (one numba thread each)", 2, {}),
+        ("--workers 1 (one core)", ["--workers", "1"]),
+        ("--workers 2 (two cores, one numba thread each)", ["--workers", "2"]),
+        ("--workers 1 --threads 2 (two cores by threads)", ["--workers", "1", "--threads", "2"]),
     )
-    times: dict[str, list[float]] = {label: [] for label, _, _ in configs}
+    times: dict[str, list[float]] = {label: [] for label, _ in configs}
     with tempfile.TemporaryDirectory() as tmp:
         sweep = Path(tmp) / "bench_sweep.yaml"
         sweep.write_text(
@@ -172,7 +172,7 @@ def bench_sweep(repeats: int, n_cases: int, runs: int) -> list[tuple[str, float,
             f"axes:\n  links[0].sigma.range_m: [{sigmas}]\n"
         )
         for _ in range(repeats):
-            for label, workers, extra in configs:
+            for label, options in configs:
                 out = Path(tmp) / "out.h5"
                 out.unlink(missing_ok=True)
                 command = [
@@ -183,10 +183,9 @@ def bench_sweep(repeats: int, n_cases: int, runs: int) -> list[tuple[str, float,
                     str(sweep),
                     "-o",
                     str(out),
-                    "--workers",
-                    str(workers),
+                    *options,
                 ]
-                env = {**os.environ, "PYTHONPATH": str(repo), **extra}
+                env = {**os.environ, "PYTHONPATH": str(repo)}
                 start = time.perf_counter()
                 subprocess.run(command, env=env, check=True, stdout=subprocess.DEVNULL)
                 times[label].append(time.perf_counter() - start)
@@ -199,13 +198,14 @@ def bench_sweep(repeats: int, n_cases: int, runs: int) -> list[tuple[str, float,
             f"{2.0 * one_loop / two_loops:.2f} cores",
         )
     ]
-    for i, (label, _, _) in enumerate(configs):
+    for i, (label, _) in enumerate(configs):
         median = statistics.median(times[label])
         ratio = "1x (baseline)" if i == 0 else f"{median / base:.2f}x the time"
         rows.append((f"{n_cases} cases x {runs} runs x 14 days, {label}", median, ratio))
-    one_core = statistics.median(times[configs[1][0]])
-    two = statistics.median(times[configs[2][0]])
-    rows.append(("  --workers 2 against one core", two, f"{two / one_core:.2f}x the time"))
+        rows.append((f"  fastest of {repeats}", min(times[label]), ""))
+    two = statistics.median(times[configs[1][0]])
+    threads = statistics.median(times[configs[2][0]])
+    rows.append(("  --workers 2 against --threads 2", two, f"{two / threads:.2f}x the time"))
     return rows
 
 
@@ -217,15 +217,16 @@ def _two_process_loops() -> tuple[float, float]:
     """
     import subprocess
 
-    loop = [sys.executable, "-c", "sum(i * i for i in range(10**7))"]
-    start = time.perf_counter()
-    subprocess.run(loop, check=True)
-    one = time.perf_counter() - start
-    start = time.perf_counter()
-    procs = [subprocess.Popen(loop) for _ in range(2)]
-    for proc in procs:
-        proc.wait()
-    return one, time.perf_counter() - start
+    # each process times its own loop (interpreter start-up excluded)
+    code = (
+        "import time; t = time.perf_counter(); sum(i * i for i in range(2 * 10**7)); "
+        "print(time.perf_counter() - t)"
+    )
+    loop = [sys.executable, "-c", code]
+    one = float(subprocess.run(loop, check=True, capture_output=True, text=True).stdout)
+    procs = [subprocess.Popen(loop, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    two = max(float(proc.communicate()[0]) for proc in procs)
+    return one, two
 
 
 def _print(rows: list[tuple[str, float, str]]) -> None:

@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from liaison_cli.analysis.observability import ObservationArc
@@ -125,31 +126,24 @@ def covariance_recursion(
     H = H * D
     if Q is not None:
         Q = Q / DD
-    eye = np.eye(n)
-    P_free = P.copy()
+    if Q is None:
+        Q_steps = np.zeros((0, n, n))
+    else:
+        Q_steps = np.ascontiguousarray(Q if per_step_q else Q[None])
     out = np.empty((K + 1, n, n))
     predicted = np.empty((K, n))
     free = np.empty((K + 1, n))
-    out[0], free[0] = P, np.diag(P)
-    rows = [np.flatnonzero(use[k]) for k in range(K)]
-    for k in range(K):  # sequential by nature: one 12x12 predict and update per epoch
-        T = Phi[k]
-        P = T @ P @ T.T
-        P_free = T @ P_free @ T.T
-        if Q is not None:
-            Qk = Q[k] if per_step_q else Q
-            P += Qk
-            P_free += Qk
-        predicted[k] = np.diag(P)
-        free[k + 1] = np.diag(P_free)
-        for j in rows[k]:
-            h, r = H[k, j], var[k, j]
-            Ph = P @ h
-            gain = Ph / (h @ Ph + r)
-            A = eye - np.outer(gain, h)
-            P = A @ P @ A.T + r * np.outer(gain, gain)
-        P = 0.5 * (P + P.T)
-        out[k + 1] = P
+    _recursion_kernel(
+        np.ascontiguousarray(Phi),
+        np.ascontiguousarray(H),
+        np.ascontiguousarray(var),
+        np.ascontiguousarray(use),
+        P,
+        Q_steps,
+        out,
+        predicted,
+        free,
+    )
     out *= DD
     predicted *= D**2
     free *= D**2
@@ -160,6 +154,60 @@ def covariance_recursion(
         predicted_variance=predicted,
         unmeasured_variance=free,
     )
+
+
+@numba.njit(cache=True)
+def _recursion_kernel(Phi, H, var, use, P, Q, out, predicted, free):
+    """The recursion of :func:`covariance_recursion` (scaled inputs; ``Q`` ``(0|1|K, n, n)``:
+    none, constant or per step), writing ``out``, ``predicted`` and ``free`` in place.
+    Sequential by nature: one n x n predict and a scalar update per measurement and epoch."""
+    K, n = Phi.shape[0], Phi.shape[-1]
+    m = H.shape[1]
+    P_free = P.copy()
+    tmp = np.empty((n, n))
+    Ph = np.empty(n)
+    gain = np.empty(n)
+    out[0] = P
+    for i in range(n):
+        free[0, i] = P[i, i]
+    for k in range(K):
+        T = Phi[k]
+        tmp[:] = T @ P
+        P[:] = tmp @ T.T
+        tmp[:] = T @ P_free
+        P_free[:] = tmp @ T.T
+        if Q.shape[0] > 0:
+            Qk = Q[k] if Q.shape[0] > 1 else Q[0]
+            P += Qk
+            P_free += Qk
+        for i in range(n):
+            predicted[k, i] = P[i, i]
+            free[k + 1, i] = P_free[i, i]
+        for j in range(m):
+            if not use[k, j]:
+                continue
+            h = H[k, j]
+            r = var[k, j]
+            s = r
+            for a in range(n):
+                v = 0.0
+                for b in range(n):
+                    v += P[a, b] * h[b]
+                Ph[a] = v
+                s += h[a] * v
+            for a in range(n):
+                gain[a] = Ph[a] / s
+            # Joseph form (I - g h) P (I - g h)^T + r g g^T, expanded: P - g Ph^T - Ph g^T +
+            # (h P h + r) g g^T, with Ph = P h (P symmetric)
+            for a in range(n):
+                for b in range(n):
+                    P[a, b] = P[a, b] - gain[a] * Ph[b] - Ph[a] * gain[b] + s * gain[a] * gain[b]
+        for a in range(n):
+            for b in range(a + 1, n):
+                v = 0.5 * (P[a, b] + P[b, a])
+                P[a, b] = v
+                P[b, a] = v
+        out[k + 1] = P
 
 
 def block_transitions(arc: ObservationArc, n_parameters: int = 0) -> np.ndarray:

@@ -24,7 +24,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -164,6 +163,8 @@ def chi2_mean_bounds(
 ) -> tuple[float, float]:
     """Two-sided bounds of the mean of ``n_samples`` chi2(dof) variables: chi2(N dof) / N."""
     alpha = 1.0 - level
+    from scipy import stats  # here: scipy.stats costs 0.3 s to import (sweep workers)
+
     lo, hi = stats.chi2.ppf([alpha / 2, 1 - alpha / 2], dof_per_sample * n_samples)
     return float(lo / n_samples), float(hi / n_samples)
 

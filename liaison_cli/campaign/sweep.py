@@ -18,9 +18,9 @@ workers, with the same numbers. ``seeds: common`` gives every case the sweep see
 
 Lanes and threads: with ``workers = N > 1`` the cases run on N lanes, N - 1 spawned worker
 processes and a thread of this process (which computes while the workers start up); each lane
-uses ``worker_threads`` numba threads (default 1: the worker processes set ``NUMBA_NUM_THREADS``
-before their first parallel kernel) and one BLAS thread, so that N lanes use N cores without
-oversubscription. Results do not depend on the lanes or threads (``estimation/batch_filter.py``:
+(also the single one of ``workers = 1``) uses ``worker_threads`` numba threads (default 1: the
+worker processes set ``NUMBA_NUM_THREADS`` before their first parallel kernel) and one BLAS
+thread, so that N lanes use N cores without oversubscription. Results do not depend on the lanes or threads (``estimation/batch_filter.py``:
 runs are independent).
 """
 
@@ -321,14 +321,15 @@ def run_cases(
         ``prepare(payload) -> (setup, extra)``; with ``workers > 1`` it must be picklable (a
         module-level function), and it runs in the lane that computes the case.
     workers : int
-        How many cases run at once. 1 runs them here, one after the other, with numba's
-        default thread count. N > 1 uses N lanes: N - 1 ``spawn`` worker processes and a
-        thread of this process, which computes while the workers start up (about a second of
-        imports and numba cache loading each); every lane runs one case at a time.
+        How many cases run at once. 1 runs them here, one after the other. N > 1 uses N
+        lanes: N - 1 ``spawn`` worker processes and a thread of this process, which computes
+        while the workers start up (about a second of imports and numba cache loading each);
+        every lane runs one case at a time.
     worker_threads : int
-        Numba threads of each lane (``workers > 1`` only): ``NUMBA_NUM_THREADS`` in the
-        worker processes, ``numba.set_num_threads`` in this process's lane; the workers' BLAS
-        libraries get one thread.
+        Numba threads of each lane: ``NUMBA_NUM_THREADS`` in the worker processes,
+        ``numba.set_num_threads`` in this process (at most numba's own thread count); the
+        workers' BLAS libraries get one thread. ``liaison sweep`` gives ``workers x
+        worker_threads`` = the cores asked for.
     finish : callable, optional
         ``finish(result, extra)``, run in the worker after each campaign (picklable), whose
         return value replaces the result in the outcome: store results where they are made.
@@ -365,10 +366,17 @@ def run_cases(
             on_outcome(outcome)
 
     if workers == 1 or len(tasks) <= 1:
-        for task in tasks:
-            if on_start is not None:
-                on_start(task.name)
-            end(run_case(task, prepare, on_progress, finish))
+        import numba
+
+        saved_threads = numba.get_num_threads()
+        _limit_numba_threads(worker_threads)
+        try:
+            for task in tasks:
+                if on_start is not None:
+                    on_start(task.name)
+                end(run_case(task, prepare, on_progress, finish))
+        finally:
+            numba.set_num_threads(saved_threads)
         return outcomes
 
     context = multiprocessing.get_context("spawn")  # no fork: numba threads, portable
@@ -483,7 +491,9 @@ def run_cases(
         _stop(pool)
         raise
     else:
-        pool.shutdown(wait=True)
+        # every case has ended: the idle workers exit on their own (no wait: the caller
+        # merges the results meanwhile)
+        pool.shutdown(wait=False)
     finally:
         for key, value in saved_env.items():
             if value is None:

@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 
 from liaison_cli.cli import app, console
-from liaison_cli.report.markdown import write_report
 
 
 @app.command()
@@ -38,6 +37,8 @@ def report(
     with the summary tables; a figure whose data the file lacks is listed as not drawn.
     """
     with console.reporting_errors():
+        from liaison_cli.report.markdown import write_report  # matplotlib: 0.3 s to import
+
         written = write_report(results_path, output)
     console.print_note(f"report: {written.markdown} ({len(written.figures)} figures)")
     for name, reason in written.skipped:

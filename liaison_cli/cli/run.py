@@ -12,7 +12,6 @@ from liaison_cli import __version__
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
-from liaison_cli.report.figures import save_figures, standard_figures
 from liaison_cli.results.hdf5 import write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign, campaign_parameters
@@ -76,6 +75,8 @@ def run(
             software_version=__version__,
             store_every_s=store_every_s,
         )
+        from liaison_cli.report.figures import save_figures, standard_figures  # matplotlib: 0.3 s
+
         figures = (
             save_figures(standard_figures(result), path.with_name(path.stem + "_plots"))
             if plots

@@ -57,8 +57,17 @@ def sweep(
             "--workers",
             "-w",
             min=1,
-            help="Cases run at once (default: the CPU count, at most the cases to run): "
-            "this process and N-1 spawned workers, one numba thread each when N > 1.",
+            help="Cases at once (default: the CPU count, at most the cases to run): this "
+            "process and N-1 spawned workers.",
+        ),
+    ] = None,
+    threads: Annotated[
+        int | None,
+        typer.Option(
+            "--threads",
+            min=1,
+            help="Numba threads per case (default: 1; with fewer cases than workers, "
+            "workers // cases): by default a sweep uses --workers cores.",
         ),
     ] = None,
     output: Annotated[
@@ -121,7 +130,7 @@ def sweep(
             return
         path = output or Path(f"{spec.name}.h5")
         start = time.perf_counter()
-        records, sources, counts = _run(spec, selected, path, workers, overwrite)
+        records, sources, counts = _run(spec, selected, path, workers, threads, overwrite)
         stored, dropped = _merge(spec, path, records, sources)
         results = {
             name: read_campaign(path, group=case_group(name)).result
@@ -151,16 +160,25 @@ def sweep(
         console.print_note(
             f"{counts['ran']} case(s) run, {counts['resumed']} resumed from earlier work, "
             f"{len(failed)} failed; {time.perf_counter() - start:.1f} s on "
-            f"{counts['workers']} worker(s); results: {path}"
+            f"{counts['workers']} worker(s) x {counts['threads']} thread(s); results: {path}"
         )
     if failed:
         raise typer.Exit(code=1)
 
 
 def _run(
-    spec: Sweep, selected, path: Path, workers: int | None, overwrite: bool
+    spec: Sweep,
+    selected,
+    path: Path,
+    workers: int | None,
+    threads: int | None,
+    overwrite: bool,
 ) -> tuple[dict[str, SweepCaseRecord], dict[str, CaseSource], dict[str, int]]:
-    """Run the selected cases not already done; store each as it ends (part files)."""
+    """Run the selected cases not already done; store each as it ends (part files).
+
+    ``workers`` cases at once (default: the CPUs, at most the cases to run), ``threads``
+    numba threads each (default: the workers asked for // the lanes used, so that a sweep
+    uses as many cores as workers were asked for)."""
     if path.exists() and not is_sweep_file(path):
         raise LiaisonError(
             f"{path} exists and is not a sweep results file; give another --output, or delete it"
@@ -168,7 +186,10 @@ def _run(
     fingerprints = {c.name: spec.fingerprint(c.name) for c in selected}
     sources = {} if overwrite else finished_cases(path, fingerprints)
     todo = [c for c in selected if c.name not in sources]
-    n_workers = min(workers or _cpu_count(), max(len(todo), 1))
+    asked = workers or _cpu_count()
+    n_workers = min(asked, max(len(todo), 1))
+    if threads is None:  # fewer cases than workers: the cores left over go to threads
+        threads = max(1, asked // n_workers)
     records: dict[str, SweepCaseRecord] = {}
 
     def record(c, status: str, outcome: CaseOutcome | None = None) -> SweepCaseRecord:
@@ -211,6 +232,7 @@ def _run(
                 tasks,
                 prepare_case,
                 workers=n_workers,
+                worker_threads=threads,
                 finish=functools.partial(store_case, output=str(path)),
                 on_progress=bar.runs,
                 on_start=bar.start,
@@ -224,7 +246,12 @@ def _run(
                 style="red",
             )
             raise typer.Exit(code=_EXIT_INTERRUPTED) from None
-    counts = {"ran": len(todo), "resumed": len(selected) - len(todo), "workers": n_workers}
+    counts = {
+        "ran": len(todo),
+        "resumed": len(selected) - len(todo),
+        "workers": n_workers,
+        "threads": threads,
+    }
     return records, sources, counts
 
 

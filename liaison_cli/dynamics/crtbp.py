@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.optimize import brentq
 
 from liaison_cli import constants
 from liaison_cli.frames import CanonicalUnits
@@ -95,6 +94,8 @@ class CrtbpSystem:
             return x - (1 - mu) * (x + mu) / r1**3 - mu * (x - 1 + mu) / r2**3
 
         eps = 1e-9
+        from scipy.optimize import brentq  # here: scipy.optimize costs 0.3 s to import
+
         x1 = brentq(dUdx, -mu + eps, 1 - mu - eps, xtol=1e-15)
         x2 = brentq(dUdx, 1 - mu + eps, 2.0, xtol=1e-15)
         x3 = brentq(dUdx, -2.0, -mu - eps, xtol=1e-15)

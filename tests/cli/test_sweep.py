@@ -133,12 +133,19 @@ def test_a_finished_file_is_resumed_and_cases_run_alone_keep_the_others(tmp_path
 
 
 def test_two_workers_write_the_same_numbers_as_one(tmp_path):
+    """--workers 1 (one core), --workers 2 (two lanes of one thread) and --workers 1
+    --threads 2 (numba threads) write the same file."""
     path = sweep_file(tmp_path)
-    assert invoke(path, "-o", tmp_path / "one.h5", "--workers", "1").exit_code == 0
+    one = invoke(path, "-o", tmp_path / "one.h5", "--workers", "1")
+    assert one.exit_code == 0 and "on 1 worker(s) x 1 thread(s)" in " ".join(one.stdout.split())
     two = invoke(path, "-o", tmp_path / "two.h5", "--workers", "2")
     assert two.exit_code == 0, two.output
-    assert "on 2 worker(s)" in two.stdout
+    assert "on 2 worker(s) x 1 thread(s)" in " ".join(two.stdout.split())
     assert_same_content(tmp_path / "one.h5", tmp_path / "two.h5")
+    threads = invoke(path, "-o", tmp_path / "threads.h5", "--workers", "1", "--threads", "2")
+    assert threads.exit_code == 0
+    assert "on 1 worker(s) x 2 thread(s)" in " ".join(threads.stdout.split())
+    assert_same_content(tmp_path / "one.h5", tmp_path / "threads.h5")
 
 
 def test_interrupted_sweep_resumes_to_the_same_file(tmp_path, monkeypatch):
