@@ -24,6 +24,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import special
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -163,9 +164,9 @@ def chi2_mean_bounds(
 ) -> tuple[float, float]:
     """Two-sided bounds of the mean of ``n_samples`` chi2(dof) variables: chi2(N dof) / N."""
     alpha = 1.0 - level
-    from scipy import stats  # here: scipy.stats costs 0.3 s to import (sweep workers)
-
-    lo, hi = stats.chi2.ppf([alpha / 2, 1 - alpha / 2], dof_per_sample * n_samples)
+    # chdtri(k, p) is the chi-square quantile at 1 - p (scipy.stats.chi2.ppf, whose module
+    # takes 0.6 s to import: once per sweep worker)
+    lo, hi = special.chdtri(dof_per_sample * n_samples, [1 - alpha / 2, alpha / 2])
     return float(lo / n_samples), float(hi / n_samples)
 
 
