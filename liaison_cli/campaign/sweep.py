@@ -34,6 +34,7 @@ import multiprocessing
 import os
 import queue as queue_module
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -379,8 +380,13 @@ def run_cases(
             numba.set_num_threads(saved_threads)
         return outcomes
 
-    context = multiprocessing.get_context("spawn")  # no fork: numba threads, portable
-    progress_queue = context.Queue()
+    # The first pool forks on Linux, before this process runs any parallel kernel of the
+    # sweep: a worker is ready at once instead of after ~1 s of imports and numba cache
+    # loading. A pool restarted after a worker died is spawned: by then this process has
+    # numba threads, which a fork does not carry safely.
+    spawn = multiprocessing.get_context("spawn")
+    context = _fork_context() or spawn
+    progress_queue = spawn.Queue()  # serves both pools (a fork-made queue cannot be spawned)
     lane_events: queue_module.SimpleQueue = queue_module.SimpleQueue()
     pending = collections.deque(tasks)
     pending_lock = threading.Lock()
@@ -407,10 +413,10 @@ def run_cases(
         finally:
             lane_events.put(("lane_done",))
 
-    def new_pool() -> cf.ProcessPoolExecutor:
+    def new_pool(mp_context: Any) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(
             max_workers=n_spawned,
-            mp_context=context,
+            mp_context=mp_context,
             initializer=_init_worker,
             initargs=(progress_queue, worker_threads),
         )
@@ -448,7 +454,7 @@ def run_cases(
     lane = threading.Thread(target=local_lane, name="liaison-sweep-lane", daemon=True)
     saved_env = {key: os.environ.get(key) for key in _BLAS_THREADS}
     os.environ.update(dict.fromkeys(_BLAS_THREADS, "1"))  # inherited by the spawned workers
-    pool = new_pool()
+    pool = new_pool(context)
     try:
         submit()  # the workers start up while this process's lane computes
         lane.start()
@@ -481,7 +487,7 @@ def run_cases(
                 ended.extend(_died(task) for task in running.values())
                 running.clear()
                 _stop(pool)
-                pool = new_pool()
+                pool = new_pool(spawn)
             submit()  # keep the workers busy while this process stores what ended
             for outcome in ended:
                 end(outcome)
@@ -503,6 +509,18 @@ def run_cases(
         progress_queue.cancel_join_thread()
         progress_queue.close()
     return outcomes
+
+
+def _fork_context() -> Any:
+    """The ``fork`` context where it is safe for a sweep's first pool: Linux, and numba's
+    threads not launched in this process yet (forking them is undefined); else None."""
+    if sys.platform != "linux":
+        return None
+    import numba.np.ufunc.parallel as numba_parallel
+
+    if getattr(numba_parallel, "_is_initialized", True):  # threads launched (or unknown)
+        return None
+    return multiprocessing.get_context("fork")
 
 
 def _died(task: CaseTask) -> CaseOutcome:

@@ -112,6 +112,25 @@ def test_a_failing_case_is_reported_and_the_others_finish(tmp_path, workers):
     np.testing.assert_array_equal(by_name[names[0]].result.errors, reference.errors)
 
 
+def test_a_worker_that_dies_fails_its_case_and_the_pool_restarts(tmp_path):
+    """The first case SIGKILLs its worker (forked on Linux): that case is reported as died,
+    the pool is restarted (spawned) and the other cases finish with the numbers of a
+    one-process sweep."""
+    from sweep_helpers import prepare_or_die
+
+    sweep = _tiny_sweep(tmp_path)
+    names = [c.name for c in sweep.cases]
+    tasks = [CaseTask(name="die", payload=(sweep.case_texts[names[0]], "die"), n_runs=2)]
+    tasks += [CaseTask(name=n, payload=(sweep.case_texts[n], n), n_runs=2) for n in names]
+    tasks.append(CaseTask(name="again", payload=(sweep.case_texts[names[0]], "x"), n_runs=2))
+    outcomes = {o.name: o for o in run_cases(tasks, prepare_or_die, workers=2)}
+    assert not outcomes["die"].ok and outcomes["die"].error.startswith("WorkerDied")
+    assert all(outcomes[n].ok for n in [*names, "again"])
+    reference = run_cases(tasks[1:2], prepare_case, workers=1)[0].result
+    np.testing.assert_array_equal(outcomes[names[0]].result.errors, reference.errors)
+    np.testing.assert_array_equal(outcomes["again"].result.errors, reference.errors)
+
+
 def _tiny_sweep(tmp_path):
     path = tmp_path / "tiny.yaml"
     path.write_text(
