@@ -223,10 +223,12 @@ def _two_process_loops() -> tuple[float, float]:
         "print(time.perf_counter() - t)"
     )
     loop = [sys.executable, "-c", code]
-    one = float(subprocess.run(loop, check=True, capture_output=True, text=True).stdout)
-    procs = [subprocess.Popen(loop, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    two = max(float(proc.communicate()[0]) for proc in procs)
-    return one, two
+    ones, twos = [], []
+    for _ in range(3):  # medians: the machine is noisy
+        ones.append(float(subprocess.run(loop, check=True, capture_output=True, text=True).stdout))
+        procs = [subprocess.Popen(loop, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+        twos.append(max(float(proc.communicate()[0]) for proc in procs))
+    return statistics.median(ones), statistics.median(twos)
 
 
 def _print(rows: list[tuple[str, float, str]]) -> None:
@@ -238,7 +240,12 @@ def _print(rows: list[tuple[str, float, str]]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5, help="repeats per timing (median)")
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        help="repeats per timing (median); the sweep takes at most 3 unless --only sweep",
+    )
     parser.add_argument(
         "--only", choices=("propagation", "campaign", "sweep"), help="one benchmark"
     )
@@ -261,7 +268,7 @@ def main() -> None:
         )
         _print(bench_propagation(args.repeats))
     if args.only in (None, "sweep"):
-        repeats = min(args.repeats, 3)
+        repeats = args.repeats if args.only == "sweep" else min(args.repeats, 3)
         print(f"sweep on a local process pool; {repeats} alternated repeats")
         _print(bench_sweep(repeats, args.sweep_cases, args.sweep_runs))
 

@@ -5,6 +5,8 @@ Exit codes: 0 success, 1 a LiaisonError while running, 2 bad input (ScenarioErro
 
 from __future__ import annotations
 
+import os
+import sys
 from typing import Annotated
 
 import typer
@@ -55,5 +57,22 @@ from liaison_cli.cli import (  # noqa: E402, F401
 
 
 def main() -> None:
-    """Entry point of the ``liaison`` console script."""
-    app()
+    """Entry point of the ``liaison`` console script.
+
+    Once a command has returned (or exited with a code) and the output is flushed, the process
+    ends with ``os._exit``: every file is closed by then (results are written under a temporary
+    name and renamed), and the interpreter's teardown (unloading numba, llvmlite and h5py)
+    would add 0.3-0.5 s to every command for nothing. An uncaught exception still takes the
+    normal way out, with its traceback.
+    """
+    try:
+        app()  # standalone mode: always ends in SystemExit
+        code: object = 0
+    except SystemExit as exc:
+        code = exc.code
+    if isinstance(code, str):  # sys.exit("message"), as the interpreter would print it
+        print(code, file=sys.stderr)
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code if isinstance(code, int) else 0)
