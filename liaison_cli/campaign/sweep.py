@@ -323,9 +323,10 @@ def run_cases(
         module-level function), and it runs in the lane that computes the case.
     workers : int
         How many cases run at once. 1 runs them here, one after the other. N > 1 uses N
-        lanes: N - 1 ``spawn`` worker processes and a thread of this process, which computes
-        while the workers start up (about a second of imports and numba cache loading each);
-        every lane runs one case at a time.
+        lanes: N - 1 worker processes (forked on Linux while this process has no numba
+        threads yet, so they are ready at once; spawned elsewhere and after a worker died,
+        about a second of imports and numba cache loading each) and a thread of this
+        process; every lane runs one case at a time.
     worker_threads : int
         Numba threads of each lane: ``NUMBA_NUM_THREADS`` in the worker processes,
         ``numba.set_num_threads`` in this process (at most numba's own thread count); the
