@@ -98,8 +98,8 @@ class CampaignClock:
     ``offset_m = c dt_0`` at the a-priori epoch (t = 0) and ``drift_m_s = c d(dt)/dt``: the
     clock adds ``offset_m + drift_m_s t`` to the link's ranges and ``drift_m_s`` to its
     range-rates (measurements time-tagged by two free-running clocks). Its two parameters are
-    constants (Phi = 1); the drift's range partial is ``t`` (docs/design/filters.md, "Clock
-    parameters"). ``observables`` index ``CampaignSetup.observables``; a sigma is the
+    constants (Phi = 1); the drift's range partial is ``t`` (docs/design/filters.md,
+    "Measurement-model parameters"). ``observables`` index ``CampaignSetup.observables``; a sigma is the
     a-priori 1-sigma the filter uses (and the spread of a ``gaussian`` realisation).
     """
 
@@ -422,7 +422,9 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
             )
         for c, par in enumerate(clock_params):  # after the biases: their draws are unchanged
             gaussian = par.realisation is BiasRealisation.GAUSSIAN
-            true_clock[i, c] = par.value + (par.sigma * g_bias.standard_normal() if gaussian else 0.0)
+            true_clock[i, c] = par.value + (
+                par.sigma * g_bias.standard_normal() if gaussian else 0.0
+            )
         y[i] = true_obs + true_bias[i] + sigma * g_noise.standard_normal((K, m))
         if clock_params:
             y[i] += clock_partials @ true_clock[i]

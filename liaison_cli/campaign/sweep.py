@@ -16,12 +16,12 @@ on nothing but the sweep seed and the name: a case reruns alone, in any order, o
 workers, with the same numbers. ``seeds: common`` gives every case the sweep seed instead
 (common random numbers: the cases then differ only by what the axes change).
 
-Lanes and threads: with ``workers = N > 1`` the cases run on N lanes, N - 1 spawned worker
-processes and a thread of this process (which computes while the workers start up); each lane
-(also the single one of ``workers = 1``) uses ``worker_threads`` numba threads (default 1: the
-worker processes set ``NUMBA_NUM_THREADS`` before their first parallel kernel) and one BLAS
-thread, so that N lanes use N cores without oversubscription. Results do not depend on the lanes or threads (``estimation/batch_filter.py``:
-runs are independent).
+Lanes and threads: with ``workers = N > 1`` the cases run on N lanes, N - 1 worker processes
+(forked on Linux, else spawned) and a thread of this process; each lane (also the single one
+of ``workers = 1``) uses ``worker_threads`` numba threads (default 1: the worker processes set
+``NUMBA_NUM_THREADS`` before their first parallel kernel) and one BLAS thread, so that N lanes
+use N cores without oversubscription. Results do not depend on the lanes or threads
+(``estimation/batch_filter.py``: runs are independent).
 """
 
 from __future__ import annotations

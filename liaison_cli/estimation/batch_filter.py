@@ -576,7 +576,9 @@ def parameter_terms(
         coef[..., 0] = 1.0
     coef = np.asarray(coef, dtype=float)
     if coef.shape != (*idx.shape, 2):
-        raise ValueError(f"parameter coefficients of shape {coef.shape}, expected {(*idx.shape, 2)}")
+        raise ValueError(
+            f"parameter coefficients of shape {coef.shape}, expected {(*idx.shape, 2)}"
+        )
     return np.ascontiguousarray(idx), np.ascontiguousarray(coef)
 
 

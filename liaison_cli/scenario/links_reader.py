@@ -204,7 +204,13 @@ def _read_link(
     bodies = _read_bodies(r, m.get("occultation_bodies", MISSING), path)
     values = (initiator, transponder, name, uplink, downlink, measurements, ranging, doppler)
     if len(r.issues) > n_issues or None in (
-        *values, cadence_s, sigma, bias, clock, windows, bodies
+        *values,
+        cadence_s,
+        sigma,
+        bias,
+        clock,
+        windows,
+        bodies,
     ):
         return None
     return LinkSettings(
@@ -383,9 +389,7 @@ def _read_bias(
     return None if range_m is None or rate_m_s is None else (range_m, rate_m_s)
 
 
-def _read_clock(
-    r: Reader, value: Any, path: str
-) -> tuple[float | None, float | None] | None:
+def _read_clock(r: Reader, value: Any, path: str) -> tuple[float | None, float | None] | None:
     """``clock: {offset_s, drift_s_per_s}``: the relative clock error of the link's ends
     ((None, None): the link has no clock model)."""
     if value is MISSING:

@@ -127,7 +127,9 @@ def test_clock_parameters_reach_the_results_file(tmp_path):
     text = path.read_text()
     marker = "    sigma: {noise_distance: worst_case}"
     text = text.replace(marker, "    clock: {offset_s: 1.0e-7, drift_s_per_s: 1.0e-12}\n" + marker)
-    text = text.replace("  strategy: neglected ", "  clock_strategy: estimated\n  strategy: neglected ")
+    text = text.replace(
+        "  strategy: neglected ", "  clock_strategy: estimated\n  strategy: neglected "
+    )
     path.write_text(text)
     out = tmp_path / "r.h5"
     data = _run(str(path), "-o", str(out), "--no-plots")

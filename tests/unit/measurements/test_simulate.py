@@ -27,8 +27,9 @@ def test_run_noise_is_independent_of_how_many_runs_are_drawn():
 def test_noise_has_the_requested_sigma_and_the_bias_is_added():
     n = 20_000
     truth = np.full((n, 1), 1e7)
-    y = simulate_measurements(truth, 2.98, np.array([[10.0], [-5.0]]), np.ones((n, 1), bool),
-                              run_seeds(1, 2))
+    y = simulate_measurements(
+        truth, 2.98, np.array([[10.0], [-5.0]]), np.ones((n, 1), bool), run_seeds(1, 2)
+    )
     residual = y - truth
     # sample mean within 5 sigma / sqrt(n), sample std within 5 sqrt(1 / (2 n))
     np.testing.assert_allclose(residual.mean(axis=(1, 2)), [10.0, -5.0], atol=5 * 2.98 / np.sqrt(n))
