@@ -99,8 +99,9 @@ class CampaignClock:
     clock adds ``offset_m + drift_m_s t`` to the link's ranges and ``drift_m_s`` to its
     range-rates (measurements time-tagged by two free-running clocks). Its two parameters are
     constants (Phi = 1); the drift's range partial is ``t`` (docs/design/filters.md,
-    "Measurement-model parameters"). ``observables`` index ``CampaignSetup.observables``; a sigma is the
-    a-priori 1-sigma the filter uses (and the spread of a ``gaussian`` realisation).
+    "Measurement-model parameters"). ``observables`` index ``CampaignSetup.observables``; a
+    sigma is the a-priori 1-sigma the filter uses (and the spread of a ``gaussian``
+    realisation).
     """
 
     name: str

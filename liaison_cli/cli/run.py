@@ -12,7 +12,7 @@ from liaison_cli import __version__
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
-from liaison_cli.results.hdf5 import write_campaign
+from liaison_cli.results.hdf5 import CampaignOverview, write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign, campaign_parameters
 
@@ -89,7 +89,7 @@ def run(
     _print_footer(result, path, figures)
 
 
-def _json_summary(result: CampaignResult) -> dict:
+def _json_summary(result: CampaignResult | CampaignOverview) -> dict:
     s = result.summary
 
     def block(sc: SpacecraftSummary) -> dict:

@@ -13,12 +13,12 @@ from typing import Annotated
 import typer
 
 from liaison_cli import __version__
-from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
+from liaison_cli.campaign.result import SpacecraftSummary
 from liaison_cli.campaign.sweep import CaseOutcome, CaseTask, run_cases
 from liaison_cli.cli import app, console
 from liaison_cli.cli.run import _json_summary  # the same object as `liaison run --json`
 from liaison_cli.errors import LiaisonError
-from liaison_cli.results.hdf5 import read_campaign
+from liaison_cli.results.hdf5 import CampaignOverview, read_overview
 from liaison_cli.results.sweep_file import (
     STATUS_FAILED,
     STATUS_OK,
@@ -132,8 +132,8 @@ def sweep(
         start = time.perf_counter()
         records, sources, counts = _run(spec, selected, path, workers, threads, overwrite)
         stored, dropped = _merge(spec, path, records, sources)
-        results = {
-            name: read_campaign(path, group=case_group(name)).result
+        results = {  # summaries only: the tables need no per-run arrays
+            name: read_overview(path, group=case_group(name))
             for name in (c.name for c in selected)
             if stored.record(name).ok
         }
@@ -335,7 +335,7 @@ def _cell(whole: float, after: float, scale: float, unit: str) -> str:
 
 
 def _comparison_table(
-    spec: Sweep, selected, stored: StoredSweep, results: dict[str, CampaignResult]
+    spec: Sweep, selected, stored: StoredSweep, results: dict[str, CampaignOverview]
 ):
     """Table MCtable's layout, one row per case: mean over spacecraft, whole arc (after day)."""
     after_days = {r.summary.after_day for r in results.values()}
@@ -373,7 +373,7 @@ def _comparison_table(
     return table
 
 
-def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignResult]):
+def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview]):
     """Per spacecraft: RMS position and velocity error, whole arc (after day), bias error."""
     names: list[str] = []
     for result in results.values():

@@ -6,20 +6,24 @@ docs/design/results-file.md describes the format.
 """
 
 from liaison_cli.results.hdf5 import (
+    CampaignOverview,
     StoredCampaign,
     StoredObservability,
     read_campaign,
     read_observability,
+    read_overview,
     read_summary,
     write_campaign,
     write_observability,
 )
 
 __all__ = [
+    "CampaignOverview",
     "StoredCampaign",
     "StoredObservability",
     "read_campaign",
     "read_observability",
+    "read_overview",
     "read_summary",
     "write_campaign",
     "write_observability",

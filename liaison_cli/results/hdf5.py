@@ -440,6 +440,50 @@ def read_summary(path: str | os.PathLike, *, group: str | None = None) -> Campai
         return _read_summary(file, path)
 
 
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class CampaignOverview:
+    """What a results file says of a campaign without its per-run arrays: the names and the
+    summary (what sweep tables and ``--json`` print); :func:`read_overview`."""
+
+    scenario_name: str
+    spacecraft: tuple[str, ...]
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    bias_strategy: str
+    seed: int
+    n_runs: int
+    summary: CampaignSummary
+
+
+def read_overview(path: str | os.PathLike, *, group: str | None = None) -> CampaignOverview:
+    """Read a campaign's names, run count, seed and summary (no per-run arrays are loaded;
+    a few ms where :func:`read_campaign` takes tens).
+
+    Parameters
+    ----------
+    path : str | os.PathLike
+        The HDF5 file.
+    group : str, optional
+        The HDF5 group holding the campaign (a sweep case); by default the file's root.
+    """
+    path = Path(path)
+    with _open(path) as root:
+        file = _group(root, path, group)
+        _check_format(file, path)
+        read = _Reader(file, path)
+        attrs = file.attrs
+        return CampaignOverview(
+            scenario_name=_text(attrs["scenario_name"]),
+            spacecraft=read.strings("truth/spacecraft"),
+            state_names=read.strings("estimation/state_names"),
+            state_units=read.strings("estimation/state_units"),
+            bias_strategy=_text(attrs["bias_strategy"]),
+            seed=int(attrs["seed"]),
+            n_runs=int(file["runs/status"].shape[0]),
+            summary=_read_summary(file, path),
+        )
+
+
 def _read_parameters(file: h5py.File, read: Any) -> dict[str, Any]:
     """The measurement-model parameters of a results file (none in files without them)."""
     if "measurements/parameter_names" not in file:

@@ -32,6 +32,7 @@ from liaison_cli.errors import LiaisonError
 from liaison_cli.results import hdf5
 from liaison_cli.results.hdf5 import (
     read_campaign,
+    read_overview,
     read_summary,
     round_significant_bits,
     stored_epoch_index,
@@ -359,6 +360,18 @@ def test_plain_h5py_reads_the_numbers_without_liaison(tmp_path):
         assert decode == STATUS_NAMES
         assert [decode[code] for code in status[:3]] == ["ok", "diverged", "integration_failed"]
         assert f["measurements/residuals"].dtype == np.float32
+
+
+def test_overview_agrees_with_the_full_read(tmp_path):
+    """read_overview (no per-run arrays) gives the names, seed, runs and summary that
+    read_campaign gives."""
+    written = _synthetic_result(n_observables=2)
+    path = _write(tmp_path / "r.h5", written)
+    full, overview = read_campaign(path).result, read_overview(path)
+    for name in ("scenario_name", "spacecraft", "state_names", "state_units", "bias_strategy"):
+        assert getattr(overview, name) == getattr(full, name), name
+    assert (overview.seed, overview.n_runs) == (full.seed, full.n_runs) == (written.seed, 5)
+    assert _same(overview.summary, full.summary)
 
 
 def test_summary_json_copy_agrees_with_the_datasets(tmp_path):
