@@ -452,6 +452,7 @@ class CampaignOverview:
     bias_strategy: str
     seed: int
     n_runs: int
+    elapsed_s: float
     summary: CampaignSummary
 
 
@@ -480,6 +481,7 @@ def read_overview(path: str | os.PathLike, *, group: str | None = None) -> Campa
             bias_strategy=_text(attrs["bias_strategy"]),
             seed=int(attrs["seed"]),
             n_runs=int(file["runs/status"].shape[0]),
+            elapsed_s=float(read.array("run/elapsed_s")),
             summary=_read_summary(file, path),
         )
 

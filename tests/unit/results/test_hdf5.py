@@ -371,6 +371,7 @@ def test_overview_agrees_with_the_full_read(tmp_path):
     for name in ("scenario_name", "spacecraft", "state_names", "state_units", "bias_strategy"):
         assert getattr(overview, name) == getattr(full, name), name
     assert (overview.seed, overview.n_runs) == (full.seed, full.n_runs) == (written.seed, 5)
+    assert overview.elapsed_s == full.elapsed_s == written.elapsed_s
     assert _same(overview.summary, full.summary)
 
 
