@@ -113,8 +113,9 @@ def covariance_recursion(
             f"{var.shape}; expected (K, n, n), (K, m, n), (K, m)"
         )
     use = np.isfinite(var) & (var > 0) if measured is None else np.asarray(measured, dtype=bool)
-    Q = None if process_noise is None else np.asarray(process_noise, dtype=float)
-    per_step_q = Q is not None and Q.ndim == 3
+    # Q as (0 | 1 | K, n, n): none, constant or per step (the kernel's convention)
+    Q = np.zeros((0, n, n)) if process_noise is None else np.asarray(process_noise, dtype=float)
+    Q = Q if Q.ndim == 3 else Q[None]
     P = np.array(initial_covariance, dtype=float)
     # Run in units of the a-priori sigmas, D = sqrt(diag P_0): SI mixes 1e6 m^2 with 1e-4
     # (m/s)^2, and the rounding of the large entries would otherwise reach the small ones.
@@ -124,12 +125,7 @@ def covariance_recursion(
     P = P / DD
     Phi = Phi * D[None, None, :] / D[None, :, None]
     H = H * D
-    if Q is not None:
-        Q = Q / DD
-    if Q is None:
-        Q_steps = np.zeros((0, n, n))
-    else:
-        Q_steps = np.ascontiguousarray(Q if per_step_q else Q[None])
+    Q = np.ascontiguousarray(Q / DD)
     out = np.empty((K + 1, n, n))
     predicted = np.empty((K, n))
     free = np.empty((K + 1, n))
@@ -139,7 +135,7 @@ def covariance_recursion(
         np.ascontiguousarray(var),
         np.ascontiguousarray(use),
         P,
-        Q_steps,
+        Q,
         out,
         predicted,
         free,

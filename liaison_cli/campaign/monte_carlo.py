@@ -188,54 +188,42 @@ def model_parameters(setup: CampaignSetup) -> tuple[ModelParameter, ...]:
     """Return the campaign's realised measurement-model parameters in state order: the
     observables' biases (those with a value or a sigma), then each clock's offset (if it has a
     range to act on) and drift."""
-    out = []
     fs = setup.filter
-    for j, o in enumerate(setup.observables):
-        if o.bias_sigma > 0 or o.bias != 0:
+    out = []
+
+    def add(name, kind, unit, sigma, value, strategy, realisation, terms) -> None:
+        if sigma > 0 or value != 0:  # a parameter with neither is no error at all
             out.append(
                 ModelParameter(
-                    name=f"{o.name}.bias",
-                    kind="bias",
-                    unit=o.unit,
-                    sigma=o.bias_sigma,
-                    value=o.bias,
-                    strategy=fs.bias_strategy,
-                    realisation=o.bias_realisation,
-                    terms=((j, 1.0, 0.0),),
+                    name=name,
+                    kind=kind,
+                    unit=unit,
+                    sigma=sigma,
+                    value=value,
+                    strategy=strategy,
+                    realisation=realisation,
+                    terms=tuple(terms),
                 )
             )
+
+    for j, o in enumerate(setup.observables):
+        add(
+            f"{o.name}.bias", "bias", o.unit, o.bias_sigma, o.bias, fs.bias_strategy,
+            o.bias_realisation, [(j, 1.0, 0.0)],
+        )  # fmt: skip
     for clock in setup.clocks:
         ranges = [j for j in clock.observables if _is_range(setup.observables[j])]
-        if ranges and (clock.offset_sigma_m > 0 or clock.offset_m != 0):
-            out.append(
-                ModelParameter(
-                    name=f"{clock.name}.clock_offset",
-                    kind="clock_offset",
-                    unit="m",
-                    sigma=clock.offset_sigma_m,
-                    value=clock.offset_m,
-                    strategy=fs.clock_strategy,
-                    realisation=clock.realisation,
-                    terms=tuple((j, 1.0, 0.0) for j in ranges),
-                )
-            )
-        if clock.drift_sigma_m_s > 0 or clock.drift_m_s != 0:
-            terms = tuple(
-                (j, 0.0, 1.0) if _is_range(setup.observables[j]) else (j, 1.0, 0.0)
-                for j in clock.observables
-            )
-            out.append(
-                ModelParameter(
-                    name=f"{clock.name}.clock_drift",
-                    kind="clock_drift",
-                    unit="m/s",
-                    sigma=clock.drift_sigma_m_s,
-                    value=clock.drift_m_s,
-                    strategy=fs.clock_strategy,
-                    realisation=clock.realisation,
-                    terms=terms,
-                )
-            )
+        if ranges:  # the offset acts on ranges only
+            add(
+                f"{clock.name}.clock_offset", "clock_offset", "m", clock.offset_sigma_m,
+                clock.offset_m, fs.clock_strategy, clock.realisation,
+                [(j, 1.0, 0.0) for j in ranges],
+            )  # fmt: skip
+        add(
+            f"{clock.name}.clock_drift", "clock_drift", "m/s", clock.drift_sigma_m_s,
+            clock.drift_m_s, fs.clock_strategy, clock.realisation,
+            [(j, 0.0, 1.0) if j in ranges else (j, 1.0, 0.0) for j in clock.observables],
+        )  # fmt: skip
     return tuple(out)
 
 
@@ -427,17 +415,16 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
                 par.sigma * g_bias.standard_normal() if gaussian else 0.0
             )
         y[i] = true_obs + true_bias[i] + sigma * g_noise.standard_normal((K, m))
-        if clock_params:
-            y[i] += clock_partials @ true_clock[i]
+    if clock_params:
+        y += np.einsum("kmc,rc->rkm", clock_partials, true_clock)  # every run at once
     y[:, ~avail] = np.nan
     # true value of every parameter, in model_parameters order
     true_parameters = np.zeros((n_runs, len(parameters)))
-    clock_column = iter(range(len(clock_params)))
-    for p, par in enumerate(parameters):
-        if par.kind == "bias":
-            true_parameters[:, p] = true_bias[:, par.terms[0][0]]
-        else:
-            true_parameters[:, p] = true_clock[:, next(clock_column)]
+    is_bias = np.array([par.kind == "bias" for par in parameters], dtype=bool)
+    true_parameters[:, is_bias] = true_bias[
+        :, [p.terms[0][0] for p in parameters if p.kind == "bias"]
+    ]
+    true_parameters[:, ~is_bias] = true_clock
     est_cols = [p for p, par in enumerate(parameters) if par.strategy is BiasStrategy.ESTIMATED]
     return CampaignInputs(
         t_all=t_all,
@@ -526,9 +513,9 @@ class BoundModel:
     process_noise : np.ndarray | None
         ``(n + p, n + p)`` (uniform grid) or ``(K, n + p, n + p)`` ``Q_k``; None when zero.
     parameter_partials : np.ndarray | None
-        ``(m, p)`` or, when a partial varies in time (a clock drift on a range), ``(K, m, p)``:
-        the partials of each observable with respect to the parameters the filter estimates or
-        considers (a bias: 1).
+        ``(K, m, p)``: the partials of each observable with respect to the parameters the
+        filter estimates or considers at each measurement epoch (a bias: 1; a clock drift on a
+        range: t).
     parameter_names, parameter_units : tuple[str, ...]
         ``(p,)`` e.g. ``"LUMIO-LPF.range.bias"``, ``"m"``.
     """
@@ -568,8 +555,6 @@ def bound_model(
     for q, par in enumerate(bound_parameters):
         P0[n_dyn + q, n_dyn + q] = par.sigma**2
     partials = parameter_partials(bound_parameters, m, inputs.t_meas)
-    if not any(c1 for par in bound_parameters for _, _, c1 in par.terms):
-        partials = partials[0]  # constant: (m, p)
     Q = None
     if np.any(inputs.q_value > 0):
         form = setup.filter.process_noise_form
