@@ -243,7 +243,10 @@ def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
     return nb, nc
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
+# No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
+# from numba's cache contracted different products into FMAs, so a first run and every later
+# run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
+@numba.njit(cache=True, error_model="numpy")
 def _measurement_update(
     x, P, C, B, meas, h, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
 ):
