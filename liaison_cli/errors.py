@@ -6,7 +6,14 @@ from dataclasses import dataclass
 
 
 class LiaisonError(Exception):
-    """Base class of the errors liaison raises on purpose (CLI exit code 1)."""
+    """Base class of the errors liaison raises on purpose: the CLI prints one ``error:`` line
+    (no traceback) and exits 1, or 2 for an :class:`InputError`."""
+
+
+class InputError(LiaisonError, ValueError):
+    """A value given to liaison is unusable: a library guard (a ``ValueError`` too, so callers
+    that catch ``ValueError`` keep working), a bad option, an unusable output path or results
+    file (CLI exit code 2)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,12 +54,21 @@ class Issue:
         return text
 
 
-class ScenarioError(LiaisonError):
+class ScenarioError(InputError):
     """Bad input: one or more problems in a scenario, each with its place (CLI exit code 2)."""
 
     def __init__(self, issues: list[Issue] | tuple[Issue, ...]):
         self.issues = tuple(issues)
         super().__init__("\n".join(issue.format() for issue in self.issues))
+
+
+class OutputPathError(InputError):
+    """An output file or directory cannot be written (checked before any work starts)."""
+
+
+class ResultsFileError(InputError):
+    """A results file cannot be read: missing, not HDF5, not liaison's, incomplete or damaged,
+    or holding another scenario than the one given."""
 
 
 class PropagationError(LiaisonError):

@@ -23,6 +23,7 @@ import numpy as np
 
 from liaison_cli.analysis.crlb import CrlbResult, augmented_partials, block_transitions
 from liaison_cli.analysis.observability import ObservationArc
+from liaison_cli.errors import InputError
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -181,12 +182,12 @@ def recommend_tracking_windows(
     update, C about ``(day_s - budget_s) / step_s``; about 1 s for the paper's arc.
     """
     if not 0.0 < budget_s <= day_s:
-        raise ValueError(
+        raise InputError(
             f"budget_s must be in (0, {day_s:g}] s per day, got {budget_s!r}; "
             "give the daily tracking time, e.g. 14400 s for 4 h"
         )
     if not step_s > 0.0:
-        raise ValueError(f"step_s must be positive, got {step_s!r}")
+        raise InputError(f"step_s must be positive, got {step_s!r}")
     p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     Phi = block_transitions(arc, p)
     H = augmented_partials(arc, parameter_partials)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from liaison_cli.dynamics.propagate import Dynamics, propagate
+from liaison_cli.errors import InputError
 from liaison_cli.frames import CanonicalUnits
 from liaison_cli.measurements.crosslink import (
     predict_range,
@@ -170,7 +171,7 @@ def linearise_along_truth(
     states, stms = prop.states, prop.stms
     n_sc, K, m = states.shape[0], t.size - 1, len(specs)
     if len(spacecraft) != n_sc or len(observable_names) != m:
-        raise ValueError(
+        raise InputError(
             f"got {n_sc} initial states for {len(spacecraft)} spacecraft names and {m} specs "
             f"for {len(observable_names)} observable names; give one name for each"
         )
@@ -231,7 +232,7 @@ def _scales(arc: ObservationArc, normalisation: Normalisation) -> tuple[np.ndarr
             return np.ones(arc.n_states), 1.0 / arc.sigma
         case Normalisation.A_PRIORI:
             return arc.prior_sigma.copy(), 1.0 / arc.sigma
-    raise ValueError(f"unknown normalisation {normalisation!r}")
+    raise InputError(f"unknown normalisation {normalisation!r}")
 
 
 def observability_matrix(
@@ -461,12 +462,12 @@ def local_observability(
     Cost: one SVD of a ``(rows in window, n)`` matrix per window.
     """
     if not (window_s > 0 and step_s > 0):
-        raise ValueError(f"window_s and step_s must be positive, got {window_s}, {step_s}")
+        raise InputError(f"window_s and step_s must be positive, got {window_s}, {step_s}")
     t = arc.t_s
     t_meas = t[1:]
     last_start = t[-1] - window_s
     if last_start < t[0] - 1e-9:
-        raise ValueError(
+        raise InputError(
             f"window_s = {window_s:g} s is longer than the arc ({t[-1] - t[0]:g} s); "
             "choose a shorter window"
         )

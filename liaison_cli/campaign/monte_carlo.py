@@ -30,6 +30,7 @@ from liaison_cli.analysis.observability import ObservationArc, linearise_along_t
 from liaison_cli.campaign.result import STATUS_OK, CampaignResult, CampaignSummary
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.measurements.crosslink import predict_range
 from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear, measurement_epochs
@@ -334,7 +335,7 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     (initial error, noise, bias), so they do not depend on ``n_runs`` beyond ``i``.
     """
     if n_runs < 1:
-        raise ValueError(f"n_runs must be >= 1, got {n_runs}")
+        raise InputError(f"n_runs must be >= 1, got {n_runs}")
     mc = setup.monte_carlo
     fs = setup.filter
     system = setup.system

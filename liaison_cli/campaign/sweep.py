@@ -46,6 +46,7 @@ import numpy as np
 
 from liaison_cli.campaign.monte_carlo import CampaignSetup, run_campaign
 from liaison_cli.campaign.result import CampaignResult
+from liaison_cli.errors import InputError
 
 #: How axes combine into cases.
 SWEEP_MODES = ("product", "zip")
@@ -161,21 +162,21 @@ def expand_sweep(
         ``names`` list of the wrong length, or two cases with the same name.
     """
     if mode not in SWEEP_MODES:
-        raise ValueError(f"mode must be one of {SWEEP_MODES}, got {mode!r}")
+        raise InputError(f"mode must be one of {SWEEP_MODES}, got {mode!r}")
     if seeds not in SEED_MODES:
-        raise ValueError(f"seeds must be one of {SEED_MODES}, got {seeds!r}")
+        raise InputError(f"seeds must be one of {SEED_MODES}, got {seeds!r}")
     if not axes or any(len(axis.values) == 0 for axis in axes):
-        raise ValueError("a sweep needs at least one axis, each with at least one value")
+        raise InputError("a sweep needs at least one axis, each with at least one value")
     for axis in axes:
         if len(axis.labels) != len(axis.values):
-            raise ValueError(
+            raise InputError(
                 f"axis {axis.key_path!r} has {len(axis.labels)} labels for "
                 f"{len(axis.values)} values"
             )
     if mode == "zip":
         lengths = {axis.key_path: len(axis.values) for axis in axes}
         if len(set(lengths.values())) > 1:
-            raise ValueError(
+            raise InputError(
                 "zipped axes must have the same number of values, got "
                 + ", ".join(f"{key} {n}" for key, n in lengths.items())
             )
@@ -183,7 +184,7 @@ def expand_sweep(
     else:
         combos = list(itertools.product(*(range(len(axis.values)) for axis in axes)))
     if names is not None and len(names) != len(combos):
-        raise ValueError(f"names has {len(names)} entries, the sweep has {len(combos)} cases")
+        raise InputError(f"names has {len(names)} entries, the sweep has {len(combos)} cases")
     cases = []
     seen: dict[str, int] = {}
     for index, combo in enumerate(combos):
@@ -193,7 +194,7 @@ def expand_sweep(
             else ",".join(axis.labels[i] for axis, i in zip(axes, combo, strict=True))
         )
         if name in seen:
-            raise ValueError(f"cases {seen[name]} and {index} are both named {name!r}")
+            raise InputError(f"cases {seen[name]} and {index} are both named {name!r}")
         seen[name] = index
         cases.append(
             SweepCase(
@@ -359,7 +360,7 @@ def run_cases(
     (killed, out of memory) fails the cases it was running; the pool is restarted for the rest.
     """
     if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
+        raise InputError(f"workers must be >= 1, got {workers}")
     outcomes: list[CaseOutcome] = []
 
     def end(outcome: CaseOutcome) -> None:

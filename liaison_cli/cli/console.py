@@ -12,10 +12,17 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from liaison_cli.errors import LiaisonError, ScenarioError
+from liaison_cli.errors import InputError, LiaisonError, ScenarioError
 
 console = Console(highlight=False)
 error_console = Console(stderr=True, highlight=False)
+
+
+#: Exit codes (``liaison --help`` lists them): success; the command ran but not everything
+#: succeeded (runs diverged, sweep cases failed, a computation failed); bad input (scenario,
+#: options, files), nothing was run; an internal error (a bug: traceback and a report request);
+#: interrupted (128 + SIGINT, as a shell reports it).
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUG, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 @contextlib.contextmanager
@@ -33,7 +40,7 @@ def reporting_errors() -> Iterator[None]:
         raise typer.Exit(code=2) from None
     except LiaisonError as exc:
         error_console.print(f"error: {exc}", style="red", markup=False, soft_wrap=True)
-        raise typer.Exit(code=1) from None
+        raise typer.Exit(code=EXIT_INPUT if isinstance(exc, InputError) else EXIT_FAILED) from None
 
 
 def print_json(data: Any) -> None:

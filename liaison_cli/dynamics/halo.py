@@ -21,7 +21,7 @@ import numpy as np
 
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate_nd
-from liaison_cli.errors import LiaisonError, PropagationError
+from liaison_cli.errors import InputError, LiaisonError, PropagationError
 from liaison_cli.frames import CanonicalUnits
 
 #: Collinear points with a halo family here, and their index in ``lagrange_points()``.
@@ -170,18 +170,18 @@ def design_halo(
     53-71 (1984).
     """
     if point not in POINTS:
-        raise ValueError(f"point must be one of {sorted(POINTS)}, got {point!r}")
+        raise InputError(f"point must be one of {sorted(POINTS)}, got {point!r}")
     if family not in FAMILIES:
-        raise ValueError(f"family must be one of {sorted(FAMILIES)}, got {family!r}")
+        raise InputError(f"family must be one of {sorted(FAMILIES)}, got {family!r}")
     if (jacobi is None) == (z_amplitude_nd is None):
-        raise ValueError(
+        raise InputError(
             "give exactly one target: jacobi (a Jacobi constant) or z_amplitude_nd "
             f"(an out-of-plane amplitude); got jacobi={jacobi!r}, z_amplitude_nd={z_amplitude_nd!r}"
         )
     if z_amplitude_nd is not None and not (np.isfinite(z_amplitude_nd) and z_amplitude_nd > 0):
-        raise ValueError(f"z_amplitude_nd must be a positive number, got {z_amplitude_nd!r}")
+        raise InputError(f"z_amplitude_nd must be a positive number, got {z_amplitude_nd!r}")
     if jacobi is not None and not np.isfinite(jacobi):
-        raise ValueError(f"jacobi must be a finite number, got {jacobi!r}")
+        raise InputError(f"jacobi must be a finite number, got {jacobi!r}")
 
     sign = FAMILIES[family]
     seed = _seed_member(system, point, sign)
@@ -496,11 +496,11 @@ def _continue_to_target(
     )
 
 
-def _out_of_range(target: _Target, label: str, seen: list[float]) -> LiaisonError:
+def _out_of_range(target: _Target, label: str, seen: list[float]) -> InputError:
     """The error for a target the family does not reach: name the extreme value it reaches."""
     above = target.goal > max(seen)
     extreme = max(seen) if above else min(seen)
-    return LiaisonError(
+    return InputError(
         f"{target.name} {target.goal:.6f} is {'above' if above else 'below'} the "
         f"{'largest' if above else 'smallest'} value of the {label} family, about "
         f"{extreme:.6f} (followed from its bifurcation with the planar Lyapunov family); "

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID, crtbp_acceleration_partials
-from liaison_cli.errors import PropagationError
+from liaison_cli.errors import InputError, PropagationError
 from liaison_cli.frames import CanonicalUnits
 
 # Butcher tableau of DOP853 (the published coefficients, as tabulated by scipy).
@@ -639,15 +639,15 @@ def propagate_nd(
     """
     y0 = np.asarray(initial_state, dtype=np.float64)
     if y0.shape[-1] != 6:
-        raise ValueError(f"initial_state must have shape (..., 6), got {y0.shape}")
+        raise InputError(f"initial_state must have shape (..., 6), got {y0.shape}")
     grid = np.ascontiguousarray(np.asarray(t, dtype=np.float64).ravel())
     if grid.size < 1:
-        raise ValueError("t must hold at least one time")
+        raise InputError("t must hold at least one time")
     steps = np.diff(grid)
     if grid.size > 1 and not (np.all(steps > 0) or np.all(steps < 0)):
-        raise ValueError("t must be strictly monotonic")
+        raise InputError("t must be strictly monotonic")
     if steps_per_interval is not None and steps_per_interval < 1:
-        raise ValueError(f"steps_per_interval must be >= 1, got {steps_per_interval}")
+        raise InputError(f"steps_per_interval must be >= 1, got {steps_per_interval}")
     batch_shape = y0.shape[:-1]
     flat = np.ascontiguousarray(y0.reshape(-1, 6))
     params = np.ascontiguousarray(dynamics.kernel_params, dtype=np.float64)

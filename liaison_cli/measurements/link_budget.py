@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from liaison_cli import constants
+from liaison_cli.errors import InputError
 
 #: Boltzmann's constant in dBW/(K Hz): 10 log10(k) = -228.599 (k exact, SI 2019).
 BOLTZMANN_DBW_PER_K_HZ = 10.0 * np.log10(constants.BOLTZMANN_J_K)
@@ -44,7 +45,7 @@ def require_positive(name: str, value: ArrayLike, unit: str) -> np.ndarray:
         first = float(array[bad].flat[0])
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         where = "" if array.ndim == 0 else f" (element {index})"
-        raise ValueError(
+        raise InputError(
             f"{name} must be a positive, finite number ({unit}); got {first!r}{where}. "
             f"Pass {name} > 0 ({unit})."
         )
@@ -56,7 +57,7 @@ def require_finite(name: str, value: ArrayLike, unit: str) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     bad = ~np.isfinite(array)
     if np.any(bad):
-        raise ValueError(
+        raise InputError(
             f"{name} must be a finite number ({unit}); got {float(array[bad].flat[0])!r}. "
             f"Pass a finite {name} ({unit})."
         )
@@ -162,7 +163,7 @@ def polarisation_loss_db(
     ar_t = require_finite("tx_axial_ratio_db", tx_axial_ratio_db, "dB")
     ar_r = require_finite("rx_axial_ratio_db", rx_axial_ratio_db, "dB")
     if np.any(ar_t < 0.0) or np.any(ar_r < 0.0):
-        raise ValueError(
+        raise InputError(
             "axial ratios must be >= 0 dB (0 dB is circular); got "
             f"tx_axial_ratio_db={tx_axial_ratio_db!r}, rx_axial_ratio_db={rx_axial_ratio_db!r}."
         )

@@ -19,6 +19,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from liaison_cli.errors import InputError
 from liaison_cli.frames import Primary
 from liaison_cli.measurements.link_budget import LegBudget, LinkLeg, evaluate_leg, require_positive
 from liaison_cli.measurements.radiometric import (
@@ -121,23 +122,23 @@ class Crosslink:
 
     def __post_init__(self) -> None:
         if self.initiator == self.transponder:
-            raise ValueError(f"a crosslink needs two ends; got {self.initiator!r} twice.")
+            raise InputError(f"a crosslink needs two ends; got {self.initiator!r} twice.")
         if not self.measurements or any(m not in OBSERVABLES for m in self.measurements):
-            raise ValueError(
+            raise InputError(
                 f"measurements must be a non-empty subset of {OBSERVABLES}; "
                 f"got {self.measurements!r}."
             )
         if len(set(self.measurements)) != len(self.measurements):
-            raise ValueError(f"measurements repeat an observable: {self.measurements!r}.")
+            raise InputError(f"measurements repeat an observable: {self.measurements!r}.")
         if self.light_time and "range" not in self.measurements:
-            raise ValueError("light_time applies to range; this link measures no range.")
+            raise InputError("light_time applies to range; this link measures no range.")
         require_positive("cadence_s", self.cadence_s, "s")
         for name, unit in (("given_sigma_range_m", "m"), ("given_sigma_range_rate_m_s", "m/s")):
             if getattr(self, name) is not None:
                 require_positive(name, getattr(self, name), unit)
         for start_s, stop_s in self.tracking_windows_s:
             if not stop_s > start_s:
-                raise ValueError(f"tracking window needs stop > start, got ({start_s}, {stop_s})")
+                raise InputError(f"tracking window needs stop > start, got ({start_s}, {stop_s})")
 
     @property
     def ranging(self) -> PnRanging | TimeDerivedRanging:

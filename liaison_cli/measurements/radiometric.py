@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from liaison_cli import constants
+from liaison_cli.errors import InputError
 from liaison_cli.measurements.link_budget import (
     PAPER_MAX_DISTANCE_M,
     require_finite,
@@ -90,7 +91,7 @@ def combine_legs(uplink: ArrayLike, downlink: ArrayLike, combination: LegCombina
     u = np.asarray(uplink, dtype=float)
     d = np.asarray(downlink, dtype=float)
     if not isinstance(combination, LegCombination):
-        raise ValueError(
+        raise InputError(
             f"combination must be a LegCombination, one of "
             f"{[c.value for c in LegCombination]}; got {combination!r}."
         )
@@ -137,7 +138,7 @@ def component_to_noise_dbhz(c_n0_dbhz: ArrayLike, *, power_fraction_db: ArrayLik
     c_n0 = require_finite("c_n0_dbhz", c_n0_dbhz, "dB-Hz")
     fraction = require_finite("power_fraction_db", power_fraction_db, "dB")
     if np.any(fraction > 0.0):
-        raise ValueError(
+        raise InputError(
             f"power_fraction_db must be <= 0 dB (a share of the total power); got "
             f"{power_fraction_db!r}."
         )
@@ -427,7 +428,7 @@ def phase_noise_range_rate_sigma_m_s(
     t_c = require_positive("count_time_s", count_time_s, "s")
     sigma_phi = require_finite("phase_noise_rad", phase_noise_rad, "rad")
     if np.any(sigma_phi < 0.0):
-        raise ValueError(f"phase_noise_rad must be >= 0 rad; got {phase_noise_rad!r}.")
+        raise InputError(f"phase_noise_rad must be >= 0 rad; got {phase_noise_rad!r}.")
     g = require_positive("turnaround_ratio", turnaround_ratio, "dimensionless")
     return _out(np.sqrt(2.0) * _C / (2.0 * g * f_t * t_c) * sigma_phi / (2.0 * np.pi))
 
@@ -450,7 +451,7 @@ def _check_settings(settings: object, positive: dict[str, str], finite: dict[str
     for name, unit in finite.items():
         require_finite(name, getattr(settings, name), unit)
     if not isinstance(settings.combination, LegCombination):
-        raise ValueError(
+        raise InputError(
             f"combination must be a LegCombination, one of "
             f"{[c.value for c in LegCombination]}; got {settings.combination!r}."
         )

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from liaison_cli.errors import InputError
+
 
 @dataclass(frozen=True, slots=True)
 class Gap:
@@ -29,9 +31,9 @@ def measurement_epochs(duration_s: float, cadence_s: float, *, start_s: float = 
     state at ``start_s``. A final epoch within 1e-9 s of the end counts as on the end.
     """
     if not cadence_s > 0.0:
-        raise ValueError(f"cadence_s must be positive, got {cadence_s!r}")
+        raise InputError(f"cadence_s must be positive, got {cadence_s!r}")
     if not duration_s >= 0.0:
-        raise ValueError(f"duration_s must be >= 0, got {duration_s!r}")
+        raise InputError(f"duration_s must be >= 0, got {duration_s!r}")
     n = int(np.floor(duration_s / cadence_s + 1e-9))
     return start_s + cadence_s * np.arange(1, n + 1, dtype=float)
 
@@ -47,7 +49,7 @@ def in_windows(t_s: np.ndarray, windows_s: Sequence[tuple[float, float]]) -> np.
     mask = np.zeros(t.shape, dtype=bool)
     for start, stop in windows_s:
         if not stop >= start:
-            raise ValueError(f"tracking window must have stop >= start, got ({start}, {stop})")
+            raise InputError(f"tracking window must have stop >= start, got ({start}, {stop})")
         mask |= (t >= start) & (t <= stop)
     return mask
 
@@ -74,7 +76,7 @@ def gaps(t_s: np.ndarray, available: np.ndarray) -> list[Gap]:
     t = np.asarray(t_s, dtype=float)
     ok = np.asarray(available, dtype=bool)
     if t.shape != ok.shape or t.ndim != 1:
-        raise ValueError(f"t_s and available must be 1-D of one shape, got {t.shape}, {ok.shape}")
+        raise InputError(f"t_s and available must be 1-D of one shape, got {t.shape}, {ok.shape}")
     blocked = np.concatenate([[False], ~ok, [False]])
     edges = np.flatnonzero(np.diff(blocked.astype(np.int8)))
     return [Gap(float(t[i]), float(t[j - 1])) for i, j in zip(edges[::2], edges[1::2], strict=True)]

@@ -13,6 +13,7 @@ from enum import Enum
 
 import numpy as np
 
+from liaison_cli.errors import InputError
 from liaison_cli.measurements.crosslink import (
     predict_range,
     predict_range_light_time,
@@ -114,7 +115,7 @@ def simulate_measurements(
     sigma = np.broadcast_to(np.asarray(sigma, dtype=float), truth.shape)
     bias = np.broadcast_to(np.asarray(bias, dtype=float), (len(seeds), n_obs))
     if np.any(sigma < 0) or not np.all(np.isfinite(sigma)):
-        raise ValueError("sigma must be finite and >= 0")
+        raise InputError("sigma must be finite and >= 0")
     # One generator per run is the point (reproducible per run); the arrays inside are batched.
     noise = np.stack([np.random.default_rng(s).standard_normal((n_epochs, n_obs)) for s in seeds])
     y = truth[None] + bias[:, None, :] + sigma[None] * noise

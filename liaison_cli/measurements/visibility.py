@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from liaison_cli import constants
+from liaison_cli.errors import InputError
 from liaison_cli.frames import Primary, primary_position_rot_nd
 
 #: Mean radius of each primary, m (constants.py gives the sources).
@@ -132,12 +133,12 @@ def occultations(
     """
     t = np.asarray(t_s, dtype=float)
     if t.ndim != 1 or np.any(np.diff(t) <= 0.0):
-        raise ValueError(f"t_s must be 1-D and increasing, got shape {t.shape}")
+        raise InputError(f"t_s must be 1-D and increasing, got shape {t.shape}")
     found: list[Occultation] = []
     for sphere in spheres:
         clearance = line_of_sight_clearance_m(r_a_m, r_b_m, sphere.centre_m, sphere.radius_m)
         if clearance.shape != t.shape:
-            raise ValueError(f"positions must be (n_times, 3) with n_times = {t.size}")
+            raise InputError(f"positions must be (n_times, 3) with n_times = {t.size}")
         blocked = np.concatenate([[False], clearance <= 0.0, [False]])
         edges = np.flatnonzero(np.diff(blocked.astype(np.int8)))
         for first, after in zip(edges[::2], edges[1::2], strict=True):
@@ -193,7 +194,7 @@ def distance_range(t_s: np.ndarray, distance_m: np.ndarray) -> DistanceRange:
     t = np.asarray(t_s, dtype=float)
     d = np.asarray(distance_m, dtype=float)
     if t.ndim != 1 or t.shape != d.shape or t.size < 1:
-        raise ValueError(f"t_s and distance_m must be 1-D of one shape, got {t.shape}, {d.shape}")
+        raise InputError(f"t_s and distance_m must be 1-D of one shape, got {t.shape}, {d.shape}")
     t_min, d_min = _vertex(t, d, int(np.argmin(d)))
     t_max, d_max = _vertex(t, d, int(np.argmax(d)))
     return DistanceRange(min_m=d_min, t_min_s=t_min, max_m=d_max, t_max_s=t_max)

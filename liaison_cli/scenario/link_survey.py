@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.errors import InputError
 from liaison_cli.measurements.link_budget import LegBudget, LinkLeg
 from liaison_cli.measurements.link_model import (
     Crosslink,
@@ -66,7 +67,7 @@ class LinkSurvey:
 def survey_grid_s(t_end_s: float, step_s: float = SURVEY_STEP_S) -> np.ndarray:
     """Return ``(n_times,)`` times from 0 to ``t_end_s`` inclusive, at most ``step_s`` apart, s."""
     if not (t_end_s > 0.0 and step_s > 0.0):
-        raise ValueError(f"t_end_s and step_s must be positive, got {t_end_s!r}, {step_s!r}")
+        raise InputError(f"t_end_s and step_s must be positive, got {t_end_s!r}, {step_s!r}")
     return np.linspace(0.0, t_end_s, int(np.ceil(t_end_s / step_s - 1e-9)) + 1)
 
 
@@ -93,7 +94,7 @@ def survey_links(
     if not simulation.links:
         return ()
     if distance_m is not None and not (np.isfinite(distance_m) and distance_m > 0.0):
-        raise ValueError(f"distance_m must be a positive distance (m), got {distance_m!r}")
+        raise InputError(f"distance_m must be a positive distance (m), got {distance_m!r}")
     system = simulation.system
     t_s = survey_grid_s(simulation.t_end_s, step_s)
     initial_states_si = system.units.state_to_si(

@@ -62,7 +62,7 @@ def test_bad_values_exit_with_usage_code_2(args, option):
     assert option in result.output
 
 
-def test_unreachable_jacobi_constant_exits_with_code_1_and_the_range():
+def test_unreachable_jacobi_constant_exits_with_code_2_and_the_range():
     result = runner.invoke(app, ["halo", "--point", "L2", "--family", "south", "--jacobi", "3.3"])
-    assert result.exit_code == 1
+    assert result.exit_code == 2  # a target out of the family's range is bad input
     assert "3.152" in result.output and "Traceback" not in result.output
