@@ -85,6 +85,9 @@ class CampaignObservable:
     bias_realisation: BiasRealisation = BiasRealisation.FIXED
     tracking_windows_s: tuple[tuple[float, float], ...] = ()
     occulting_bodies: tuple[tuple[np.ndarray, float], ...] = ()
+    #: inter-satellite distance (m) -> True where the link closes (measurements.link_model
+    #: Crosslink.closes: both legs' margins above the threshold); None: it always closes.
+    closes: Callable[[np.ndarray], np.ndarray] | None = None
 
     @property
     def unit(self) -> str:

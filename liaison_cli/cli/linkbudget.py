@@ -118,6 +118,22 @@ def _print_link(link: dict[str, Any], record: dict[str, Any]) -> None:
             (f"min\n{_km(link['distance_min_m'])}", link["legs_at_min"], link["sigmas_at_min"]),
             (f"max\n{_km(link['distance_max_m'])}", link["legs_at_max"], link["sigmas_at_max"]),
         ]
+    if not link["legs"]:  # given sigmas, no budget
+        console.print_note(
+            f"{link['name']} has no budget (no uplink/downlink): its measurements use the given "
+            "sigmas"
+            + "".join(
+                f", {name} {link[key]:g} {unit}"
+                for name, key, unit in (
+                    ("range", "given_sigma_range_m", "m"),
+                    ("range-rate", "given_sigma_range_rate_m_s", "m/s"),
+                )
+                if link.get(key) is not None
+            )
+            + "; it always closes."
+        )
+        _print_occultations(link)
+        return
     columns = ["budget"] + [f"{leg}\n{label}" for label, _, _ in points for leg in _LEG_NAMES]
     table = console.make_table(f"{link['name']} link budget", columns)
     for row, key, scale, fmt in _BUDGET_ROWS:

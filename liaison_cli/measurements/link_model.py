@@ -63,8 +63,9 @@ class Crosslink:
         Label for tables and results.
     initiator, transponder : str
         Spacecraft names of the two ends (module legend).
-    uplink, downlink : LinkLeg
-        Initiator -> transponder and transponder -> initiator budgets.
+    uplink, downlink : LinkLeg or None
+        Initiator -> transponder and transponder -> initiator budgets; None (both) for a link
+        whose every measured observable has a given sigma and no budget (it always closes).
     ranging_method : RangingMethod
         The model of the range sigma (`ranging`).
     pn_ranging : PnRanging
@@ -93,13 +94,16 @@ class Crosslink:
         Times the link may measure, s; empty means always.
     occultation_bodies : tuple[Primary, ...]
         Bodies whose spheres block the line of sight.
+    min_margin_db : float or None
+        The link measures only while both legs' margins are at least this, dB (0 dB: the
+        receiver still decodes at its required Eb/N0); None measures whatever the margin.
     """
 
     name: str
     initiator: str
     transponder: str
-    uplink: LinkLeg
-    downlink: LinkLeg
+    uplink: LinkLeg | None
+    downlink: LinkLeg | None
     ranging_method: RangingMethod
     pn_ranging: PnRanging
     time_derived_ranging: TimeDerivedRanging
@@ -116,6 +120,7 @@ class Crosslink:
     clock_drift_s_per_s: float | None = None
     tracking_windows_s: tuple[tuple[float, float], ...] = ()
     occultation_bodies: tuple[Primary, ...] = (Primary.MOON, Primary.EARTH)
+    min_margin_db: float | None = 0.0
 
     #: Every crosslink here is two-way (STYLE.md's ``is_two_way``); one-way is not modelled.
     is_two_way: ClassVar[bool] = True
@@ -139,6 +144,34 @@ class Crosslink:
         for start_s, stop_s in self.tracking_windows_s:
             if not stop_s > start_s:
                 raise InputError(f"tracking window needs stop > start, got ({start_s}, {stop_s})")
+        if (self.uplink is None) != (self.downlink is None):
+            raise InputError("give both legs' budgets (uplink and downlink) or neither")
+        if self.uplink is None:
+            given = {
+                "range": self.given_sigma_range_m,
+                "range_rate": self.given_sigma_range_rate_m_s,
+            }
+            missing = [m for m in self.measurements if given[m] is None]
+            if missing:
+                raise InputError(
+                    f"link {self.name!r} has no budget (uplink, downlink), so every observable it "
+                    f"measures needs a given sigma; {', '.join(missing)} has none"
+                )
+
+    @property
+    def has_budget(self) -> bool:
+        """True when the link has both legs' budgets (margins, derived sigmas)."""
+        return self.uplink is not None and self.downlink is not None
+
+    def closes(self, distance_m: ArrayLike) -> np.ndarray:
+        """Return where the link closes at ``distance_m`` (m, any shape): both legs' margins
+        at least `min_margin_db`. Always True without a budget or a threshold."""
+        d = require_positive("distance_m", distance_m, "m")
+        if not self.has_budget or self.min_margin_db is None:
+            return np.ones(d.shape, dtype=bool)
+        up = evaluate_leg(self.uplink, d).margin_db
+        down = evaluate_leg(self.downlink, d).margin_db
+        return (np.asarray(up) >= self.min_margin_db) & (np.asarray(down) >= self.min_margin_db)
 
     @property
     def ranging(self) -> PnRanging | TimeDerivedRanging:
@@ -208,8 +241,9 @@ class LinkEvaluation:
     ----------
     distance_m : np.ndarray
         Inter-satellite distances, m.
-    uplink, downlink : LegBudget
-        Budgets of the two legs (EIRP, path loss, C/N0, Eb/N0, margin).
+    uplink, downlink : LegBudget or None
+        Budgets of the two legs (EIRP, path loss, C/N0, Eb/N0, margin); None for a link
+        without a budget (given sigmas).
     pn_range_sigma_m : np.ndarray
         Two-way PN ranging sigma, m (eq. rsigma per leg, `PnRanging.combination`).
     time_derived_range_sigma_m : np.ndarray
@@ -225,8 +259,8 @@ class LinkEvaluation:
     """
 
     distance_m: np.ndarray
-    uplink: LegBudget
-    downlink: LegBudget
+    uplink: LegBudget | None
+    downlink: LegBudget | None
     pn_range_sigma_m: np.ndarray
     time_derived_range_sigma_m: np.ndarray
     range_rate_sigma_m_s: np.ndarray
@@ -240,8 +274,8 @@ def evaluate_link(link: Crosslink, distance_m: ArrayLike) -> LinkEvaluation:
     d = require_positive("distance_m", distance_m, "m")
     return LinkEvaluation(
         distance_m=d,
-        uplink=evaluate_leg(link.uplink, d),
-        downlink=evaluate_leg(link.downlink, d),
+        uplink=None if link.uplink is None else evaluate_leg(link.uplink, d),
+        downlink=None if link.downlink is None else evaluate_leg(link.downlink, d),
         pn_range_sigma_m=np.asarray(link.pn_ranging.sigma_range_m(d)),
         time_derived_range_sigma_m=np.asarray(link.time_derived_ranging.sigma_range_m(d)),
         range_rate_sigma_m_s=np.asarray(link.doppler.sigma_range_rate_m_s(d)),

@@ -36,7 +36,12 @@ from liaison_cli.frames import (
 )
 from liaison_cli.measurements.link_budget import LinkLeg
 from liaison_cli.measurements.link_model import Crosslink
-from liaison_cli.measurements.radiometric import DopplerTracking, PnRanging, TimeDerivedRanging
+from liaison_cli.measurements.radiometric import (
+    PAPER_DOPPLER,
+    DopplerTracking,
+    PnRanging,
+    TimeDerivedRanging,
+)
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
 from liaison_cli.scenario.model import (
     DynamicsSettings,
@@ -150,13 +155,18 @@ def build_crosslink(settings: LinkSettings) -> Crosslink:
         name=settings.name,
         initiator=settings.initiator,
         transponder=settings.transponder,
-        uplink=_build_leg(settings.uplink, "uplink"),
-        downlink=_build_leg(settings.downlink, "downlink"),
+        uplink=None if settings.uplink is None else _build_leg(settings.uplink, "uplink"),
+        downlink=None if settings.downlink is None else _build_leg(settings.downlink, "downlink"),
         ranging_method=ranging.method,
         pn_ranging=PnRanging(**_fields(ranging.pn)),
         time_derived_ranging=TimeDerivedRanging(**_fields(ranging.time_derived)),
         doppler=DopplerTracking(
-            downlink_carrier_hz=settings.downlink.carrier_hz, **_fields(settings.doppler)
+            downlink_carrier_hz=(
+                PAPER_DOPPLER.downlink_carrier_hz  # unused: a link without budget has sigmas
+                if settings.downlink is None
+                else settings.downlink.carrier_hz
+            ),
+            **_fields(settings.doppler),
         ),
         measurements=settings.measurements,
         cadence_s=settings.cadence_s,
@@ -170,6 +180,7 @@ def build_crosslink(settings: LinkSettings) -> Crosslink:
         clock_drift_s_per_s=settings.clock_drift_s_per_s,
         tracking_windows_s=settings.tracking_windows_s,
         occultation_bodies=settings.occultation_bodies,
+        min_margin_db=settings.min_margin_db,
     )
 
 
@@ -294,8 +305,9 @@ def _link_record(link: Crosslink) -> dict[str, Any]:
         "clock_drift_s_per_s": link.clock_drift_s_per_s,
         "tracking_windows_s": [list(window) for window in link.tracking_windows_s],
         "occultation_bodies": [body.value for body in link.occultation_bodies],
-        "uplink_carrier_hz": link.uplink.carrier_hz,
-        "downlink_carrier_hz": link.downlink.carrier_hz,
+        "uplink_carrier_hz": None if link.uplink is None else link.uplink.carrier_hz,
+        "downlink_carrier_hz": None if link.downlink is None else link.downlink.carrier_hz,
+        "min_margin_db": link.min_margin_db if link.has_budget else None,
     }
 
 
@@ -373,6 +385,9 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
                     bias_realisation=realisation,
                     tracking_windows_s=link.tracking_windows_s,
                     occulting_bodies=bodies,
+                    closes=link.closes
+                    if link.has_budget and link.min_margin_db is not None
+                    else None,
                 )
             )
         if link.clock_offset_s is not None:  # the link has a `clock`

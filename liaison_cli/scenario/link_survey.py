@@ -168,6 +168,8 @@ def _link_record(survey: LinkSurvey) -> dict[str, Any]:
             float(at.sigma_range_rate_m_s) if "range_rate" in link.measurements else None
         ),
         "sigma_range_given": link.given_sigma_range_m is not None,
+        "given_sigma_range_m": link.given_sigma_range_m,
+        "given_sigma_range_rate_m_s": link.given_sigma_range_rate_m_s,
         "sigma_range_rate_given": link.given_sigma_range_rate_m_s is not None,
         "bias_range_m": link.bias_range_m,
         "bias_range_rate_m_s": link.bias_range_rate_m_s,
@@ -187,6 +189,9 @@ def _link_record(survey: LinkSurvey) -> dict[str, Any]:
 
 
 def _legs(link: Crosslink, evaluation: LinkEvaluation) -> dict[str, dict[str, float]]:
+    """Each leg's budget; empty for a link without budget (given sigmas)."""
+    if not link.has_budget:
+        return {}
     return {
         "uplink": _leg(link.uplink, evaluation.uplink),
         "downlink": _leg(link.downlink, evaluation.downlink),

@@ -42,8 +42,11 @@ _FREQUENCY: Check = ("a positive frequency (Hz)", _positive)
 _DISTANCE: Check = ("a positive distance (m)", _positive)
 _LOSS: Check = ("a loss >= 0 (dB)", _non_negative)
 
-_LINK_REQUIRED = ("initiator", "transponder", "uplink", "downlink")
+_LINK_REQUIRED = ("initiator", "transponder")
 _LINK_OPTIONAL = (
+    "uplink",
+    "downlink",
+    "min_margin_db",
     "name",
     "ranging",
     "doppler",
@@ -115,6 +118,9 @@ _BLOCK_CHECKS = {"pn": _PN_CHECKS, "time_derived": _TIME_DERIVED_CHECKS, "dopple
 
 #: Default cadence, s: the paper states none (scenarios/README.md).
 DEFAULT_CADENCE_S = 60.0
+#: Default link-closure threshold, dB: a leg closes while its margin over the required Eb/N0
+#: is >= 0 dB (scenarios/README.md).
+DEFAULT_MIN_MARGIN_DB = 0.0
 
 
 def read_links(
@@ -184,9 +190,26 @@ def _read_link(
     )
     measurements = _read_measurements(r, m, path)
     measures_range = measurements is not None and "range" in measurements
-    if "ranging" not in m and measures_range:
+    sigma = _read_sigma(r, m.get("sigma", MISSING), join_path(path, "sigma"), measurements)
+    # A link whose every observable has a given sigma needs no budget: its legs, ranging and
+    # doppler blocks are then optional (it always closes). Otherwise the sigmas are derived.
+    all_given = (
+        measurements is not None
+        and sigma is not None
+        and all(sigma[1 if o == "range" else 2] is not None for o in measurements)
+    )
+    if not all_given:
+        for leg in ("uplink", "downlink"):
+            if leg not in m:
+                hint = "or give every measured observable's sigma in 'sigma'"
+                r.add(join_path(path, leg), "the leg's budget (a mapping)", "missing", hint)
+    elif ("uplink" in m) != ("downlink" in m):
+        given, absent = ("uplink", "downlink") if "uplink" in m else ("downlink", "uplink")
+        hint = f"a budget needs both legs; drop {given} or add {absent}"
+        r.add(join_path(path, absent), "the leg's budget (a mapping)", "missing", hint)
+    if "ranging" not in m and measures_range and not all_given:
         expected = "a 'ranging' mapping with a 'method' ('pn' or 'time_derived')"
-        hint = "the link measures range"
+        hint = "the link measures range, with no given sigma"
         r.add(join_path(path, "ranging"), expected, "missing", hint)
     ranging = _read_ranging(r, m.get("ranging", MISSING), join_path(path, "ranging"))
     doppler = _read_block(r, m.get("doppler", MISSING), join_path(path, "doppler"), "doppler")
@@ -197,20 +220,32 @@ def _read_link(
     if light_time and measurements is not None and not measures_range:
         expected = "false: light time applies to range only"
         r.add(join_path(path, "light_time"), expected, "true", "this link measures no range")
-    sigma = _read_sigma(r, m.get("sigma", MISSING), join_path(path, "sigma"), measurements)
+    min_margin_db = DEFAULT_MIN_MARGIN_DB
+    if "min_margin_db" in m:
+        min_margin_db = None
+        if m["min_margin_db"] is not None:  # null: measure whatever the margin
+            expected = "a finite margin (dB), or null to measure whatever the margin"
+            min_margin_db = r.number(m, path, "min_margin_db", expected)
+            if min_margin_db is None:
+                min_margin_db = MISSING
     bias = _read_bias(r, m.get("bias", MISSING), join_path(path, "bias"), measurements)
     clock = _read_clock(r, m.get("clock", MISSING), join_path(path, "clock"))
     windows = _read_windows(r, m.get("tracking_windows_s", MISSING), path, duration_s)
     bodies = _read_bodies(r, m.get("occultation_bodies", MISSING), path)
-    values = (initiator, transponder, name, uplink, downlink, measurements, ranging, doppler)
-    if len(r.issues) > n_issues or None in (
-        *values,
-        cadence_s,
-        sigma,
-        bias,
-        clock,
-        windows,
-        bodies,
+    values = (initiator, transponder, name, measurements, ranging, doppler)
+    if (
+        len(r.issues) > n_issues
+        or min_margin_db is MISSING
+        or None
+        in (
+            *values,
+            cadence_s,
+            sigma,
+            bias,
+            clock,
+            windows,
+            bodies,
+        )
     ):
         return None
     return LinkSettings(
@@ -233,6 +268,7 @@ def _read_link(
         clock_drift_s_per_s=clock[1],
         tracking_windows_s=windows,
         occultation_bodies=bodies,
+        min_margin_db=min_margin_db,
     )
 
 

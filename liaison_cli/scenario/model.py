@@ -280,8 +280,9 @@ class LinkSettings:
         measurement is formed there.
     transponder : str
         The spacecraft that receives the uplink and turns it around as the downlink.
-    uplink, downlink : LegSettings
-        Initiator -> transponder and transponder -> initiator budgets.
+    uplink, downlink : LegSettings | None
+        Initiator -> transponder and transponder -> initiator budgets; None (both) when every
+        measured observable has a given sigma.
     ranging : RangingSettings
         Range error models.
     doppler : DopplerSettings
@@ -309,13 +310,16 @@ class LinkSettings:
         Times the link may measure, s since the epoch; empty means always.
     occultation_bodies : tuple[Primary, ...]
         Bodies whose spheres (constants.RADIUS_*_M) block the line of sight.
+    min_margin_db : float | None
+        The link measures only while both legs' margins are at least this, dB (0 by default);
+        None measures whatever the margin. No effect without a budget.
     """
 
     name: str
     initiator: str
     transponder: str
-    uplink: LegSettings
-    downlink: LegSettings
+    uplink: LegSettings | None
+    downlink: LegSettings | None
     ranging: RangingSettings
     doppler: DopplerSettings
     measurements: tuple[str, ...]
@@ -330,6 +334,7 @@ class LinkSettings:
     occultation_bodies: tuple[Primary, ...]
     clock_offset_s: float | None = None  # None: no clock model
     clock_drift_s_per_s: float | None = None
+    min_margin_db: float | None = 0.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -322,3 +322,35 @@ def test_unknown_spacecraft_is_not_reported_when_the_spacecraft_list_is_broken()
     text = _link().replace("spacecraft:\n", "spacecraft: 3\nunused:\n")
     paths = {issue.key_path for issue in _issues(text)}
     assert "links[0].initiator" not in paths and "spacecraft" in paths
+
+
+def test_a_link_with_every_sigma_given_needs_no_budget_blocks():
+    """Issue 10: `sigma: {range_m: 3}` used to demand uplink, downlink and ranging anyway."""
+    text = _link(uplink=None, downlink=None, ranging=None, sigma="{range_m: 3.0}")
+    (link,) = assemble(load_scenario_text(text)).links
+    assert link.uplink is None and link.downlink is None and not link.has_budget
+    assert link.sigma_range_m(np.array([1e7, 9e7])).tolist() == [3.0, 3.0]
+    assert link.closes(np.array([1e7, 1e12])).all()  # no budget: it always closes
+
+
+def test_a_link_measuring_an_observable_without_given_sigma_needs_both_legs():
+    text = _link(
+        uplink=None, downlink=None, measurements="[range, range_rate]", sigma="{range_m: 3.0}"
+    )
+    paths = {issue.key_path for issue in _issues(text)}
+    assert paths == {"links[0].uplink", "links[0].downlink"}
+    one_leg = _link(downlink=None, sigma="{range_m: 3.0}")
+    assert [issue.key_path for issue in _issues(one_leg)] == ["links[0].downlink"]
+
+
+def test_the_link_closes_while_both_margins_reach_the_threshold():
+    """The paper's budget has a 3 dB margin at 89,000 km (Table radioparam): the link closes
+    there at the default 0 dB threshold, not with a 4 dB one, and not far beyond 89,000 km
+    (free-space loss: +6.02 dB per doubling, so 2 x 89,000 km leaves about -3 dB)."""
+    (link,) = assemble(load_scenario_text(_link())).links
+    d = np.array([PAPER_DISTANCE_M, 2 * PAPER_DISTANCE_M])
+    assert link.closes(d).tolist() == [True, False]
+    (strict,) = assemble(load_scenario_text(_link(min_margin_db="4.0"))).links
+    assert not strict.closes(d[:1]).any()
+    (never,) = assemble(load_scenario_text(_link(min_margin_db="null"))).links
+    assert never.min_margin_db is None and never.closes(d).all()
