@@ -47,19 +47,30 @@ class Issue:
         where = self.file or "<scenario>"
         if self.line is not None:
             where = f"{where}:{self.line}"
-        key = self.key_path or "<top level>"
-        text = f"error: {where}  {key}\n  expected {self.expected}, got {self.got}"
+        key = _cut(self.key_path or "<top level>", 200)
+        text = f"error: {where}  {key}\n  expected {self.expected}, got {_cut(self.got, 400)}"
         if self.hint:
             text += f" ({self.hint})"
         return text
 
 
+def _cut(text: str, limit: int) -> str:
+    """``text`` cut to ``limit`` characters, saying how long it was (a message never echoes a
+    100 kB value whole)."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text):,} characters)"
+
+
 class ScenarioError(InputError):
     """Bad input: one or more problems in a scenario, each with its place (CLI exit code 2)."""
 
-    def __init__(self, issues: list[Issue] | tuple[Issue, ...]):
+    def __init__(self, issues: list[Issue] | tuple[Issue, ...], *, more: int = 0):
         self.issues = tuple(issues)
-        super().__init__("\n".join(issue.format() for issue in self.issues))
+        #: Problems found beyond those listed (a reader keeps the first 100).
+        self.more = more
+        text = "\n".join(issue.format() for issue in self.issues)
+        if more:
+            text += f"\n... and {more:,} more problem{'s' if more != 1 else ''}"
+        super().__init__(text)
 
 
 class OutputPathError(InputError):

@@ -33,7 +33,9 @@ def reporting_errors() -> Iterator[None]:
     except ScenarioError as exc:
         for issue in exc.issues:
             error_console.print(issue.format(), style="red", markup=False, soft_wrap=True)
-        n = len(exc.issues)
+        if exc.more:
+            error_console.print(f"... and {exc.more:,} more", style="red", markup=False)
+        n = len(exc.issues) + exc.more
         error_console.print(
             f"{n} problem{'s' if n != 1 else ''} found; nothing was run.", style="red"
         )

@@ -30,11 +30,52 @@ NAME_TEXT = re.compile(r"[A-Za-z0-9_.-]+")
 #: Sentinel for an absent key (``None`` is a value: YAML's null).
 MISSING = object()
 
+# Limits of one input file (issue 10): far above any real scenario (the paper baseline is 5 kB,
+# depth 6, about 300 nodes), far below what exhausts time or memory. docs/design/inputs.md.
+#: Largest file read, bytes.
+MAX_FILE_BYTES = 256_000
+#: Deepest nesting of mappings and lists.
+MAX_DEPTH = 64
+#: Most nodes (values, keys, collections) once aliases are expanded ("billion laughs").
+MAX_NODES = 100_000
+#: Most keys in one mapping (a scenario section has at most a few dozen).
+MAX_KEYS = 1_000
+#: Longest string value or key, characters.
+MAX_TEXT_CHARS = 10_000
+#: Most problems collected from one file; the rest are counted (Reader.more_issues).
+MAX_ISSUES = 100
+#: Longest number written in the file, characters (Python refuses int() beyond 4,300 digits,
+#: and float() of an integer beyond about 309 digits).
+MAX_NUMBER_CHARS = 100
+# A plain scalar that starts like a number: it must fit MAX_NUMBER_CHARS.
+_NUMBER_START = re.compile(r"[-+]?(\.?[0-9])")
+
+
+class LimitExceeded(Exception):
+    """A file goes beyond one of the limits above; reading it stops at once (the reader turns
+    this into the single issue it carries)."""
+
+    def __init__(self, issue: Issue):
+        super().__init__(issue.format())
+        self.issue = issue
+
 
 def join_path(path: str, key: str | int) -> str:
     if isinstance(key, int):
         return f"{path}[{key}]"
     return f"{path}.{key}" if path else key
+
+
+#: Characters of a value quoted in a message; a longer one is cut (issue 10: a 100 kB string
+#: used to be echoed whole).
+QUOTE_CHARS = 60
+
+
+def quote(text: str) -> str:
+    """Return ``repr(text)``, cut to about QUOTE_CHARS characters with its length stated."""
+    if len(text) <= QUOTE_CHARS:
+        return repr(text)
+    return f"{text[:QUOTE_CHARS]!r}... ({len(text):,} characters)"
 
 
 def describe(value: Any) -> str:
@@ -43,9 +84,12 @@ def describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"{value} (a boolean)"
     if isinstance(value, str):
-        return f"{value!r} (a string)"
+        return f"{quote(value)} (a string)"
     if isinstance(value, dict):
-        return f"a mapping with keys {', '.join(map(repr, value)) or '(none)'}"
+        keys = list(value)
+        shown = ", ".join(quote(str(k)) for k in keys[:8]) or "(none)"
+        more = f" and {len(keys) - 8:,} more" if len(keys) > 8 else ""
+        return f"a mapping with keys {shown}{more}"
     if isinstance(value, list):
         return f"a list of {len(value)} item{'s' if len(value) != 1 else ''}"
     return repr(value)
@@ -62,20 +106,68 @@ class Reader:
         self.file = file
         self.lines: dict[str, int] = {}
         self.issues: list[Issue] = []
+        self._places: set[str] = set()
+        self._nodes = 0
+        #: Problems found beyond MAX_ISSUES, counted and not kept.
+        self.more_issues = 0
 
     def add(
         self, path: str, expected: str, got: str, hint: str | None = None, line: int | None = None
     ) -> None:
-        if any(issue.key_path == path for issue in self.issues):
+        if path in self._places:
             return  # one issue per place: the first found (a refused value reads as null later)
+        self._places.add(path)
+        if len(self.issues) >= MAX_ISSUES:
+            self.more_issues += 1
+            return
         line = nearest_line(self.lines, path) if line is None else line
         self.issues.append(Issue(path, expected, got, line, self.file, hint))
+
+    def _limit(self, path: str, expected: str, got: str, line: int) -> LimitExceeded:
+        return LimitExceeded(Issue(path, expected, got, line, self.file))
 
     def plain(
         self, node: yaml.Node, path: str, loader: yaml.SafeLoader, active: frozenset[int]
     ) -> Any:
-        """Return a node as plain data, recording lines and refusing what YAML lets slip."""
-        self.lines.setdefault(path, node.start_mark.line + 1)
+        """Return a node as plain data, recording lines and refusing what YAML lets slip.
+
+        Raises
+        ------
+        LimitExceeded
+            Beyond MAX_NODES nodes once aliases are expanded, or for a string longer than
+            MAX_TEXT_CHARS or a number longer than MAX_NUMBER_CHARS.
+        """
+        line = node.start_mark.line + 1
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
+            raise self._limit(
+                "",
+                f"at most {MAX_NODES:,} values once YAML aliases are expanded",
+                "more (nested aliases expand exponentially: write the values out, or use fewer "
+                "aliases)",
+                line,
+            )
+        if isinstance(node, yaml.ScalarNode):
+            if len(node.value) > MAX_TEXT_CHARS:
+                raise self._limit(
+                    path,
+                    f"a value of at most {MAX_TEXT_CHARS:,} characters",
+                    f"{len(node.value):,} characters",
+                    line,
+                )
+            if (
+                node.style is None
+                and len(node.value) > MAX_NUMBER_CHARS
+                and _NUMBER_START.match(node.value)
+            ):
+                raise self._limit(
+                    path,
+                    f"a number of at most {MAX_NUMBER_CHARS} characters (write 1e300, not its "
+                    "digits)",
+                    f"{quote(node.value)}",
+                    line,
+                )
+        self.lines.setdefault(path, line)
         if id(node) in active:
             self.add(path, "data without self-referencing aliases", "an alias to its own parent")
             return None
@@ -84,6 +176,13 @@ class Reader:
             items = enumerate(node.value)
             return [self.plain(item, join_path(path, i), loader, active) for i, item in items]
         if isinstance(node, yaml.MappingNode):
+            if len(node.value) > MAX_KEYS:
+                raise self._limit(
+                    path,
+                    f"a mapping of at most {MAX_KEYS:,} keys",
+                    f"{len(node.value):,} keys",
+                    line,
+                )
             out: dict[str, Any] = {}
             for key_node, value_node in node.value:
                 line = key_node.start_mark.line + 1
@@ -130,7 +229,7 @@ class Reader:
                 missing.remove(close[0])  # one issue for a misspelling, not two
             hint = f"did you mean '{close[0]}'?" if close else None
             expected = f"one of the keys {listing(valid)}"
-            self.add(join_path(path, key), expected, f"unknown key '{key}'", hint)
+            self.add(join_path(path, key), expected, f"unknown key {quote(key)}", hint)
         for key in missing:
             self.add(join_path(path, key), missing_expected, "missing")
         return value

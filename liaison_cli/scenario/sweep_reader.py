@@ -39,7 +39,12 @@ from liaison_cli.campaign.sweep import (
 from liaison_cli.errors import Issue, LiaisonError, ScenarioError
 from liaison_cli.scenario.assemble import assemble_campaign, campaign_parameters
 from liaison_cli.scenario.checks import NAME_TEXT, Reader, describe, join_path, listing
-from liaison_cli.scenario.yaml_reader import load_scenario_text, parse_yaml, read_scenario_data
+from liaison_cli.scenario.yaml_reader import (
+    load_scenario_text,
+    parse_yaml,
+    read_input_text,
+    read_scenario_data,
+)
 
 _TOP_REQUIRED = ("name", "base", "axes")
 _TOP_OPTIONAL = ("mode", "seed", "seeds", "runs", "set", "names")
@@ -171,13 +176,13 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
     """
     path = Path(path)
     file = str(path)
-    text = _read_text(path, "a readable UTF-8 sweep file", file)
+    text = _read_text(path, "sweep")
     data, lines = parse_yaml(text, file, "sweep")
     r = Reader(file)
     r.lines.update(lines)
     top = r.mapping(data, "", _TOP_REQUIRED, _TOP_OPTIONAL)
     if top is None:
-        raise ScenarioError(r.issues)
+        raise ScenarioError(r.issues, more=r.more_issues)
     name = r.text(top, "", "name", "a name of letters, digits, '_', '-' or '.'", NAME_TEXT)
     mode = r.choice(top, "", "mode", SWEEP_MODES) if "mode" in top else "product"
     seeds = r.choice(top, "", "seeds", SEED_MODES) if "seeds" in top else "derived"
@@ -196,10 +201,10 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
     for axis in axes or ():
         _check_reserved(r, join_path("axes", axis.key_path), axis.key_path, sweep_runs)
     if r.issues or None in (name, mode, seeds, base_path, fixed, axes):
-        raise ScenarioError(sorted(r.issues, key=lambda issue: issue.line or 0))
+        raise ScenarioError(sorted(r.issues, key=lambda issue: issue.line or 0), more=r.more_issues)
 
     base_file = str(base_path)
-    base_text = _read_text(base_path, "a readable UTF-8 base scenario", base_file)
+    base_text = _read_text(base_path, "base scenario")
     base_data, base_lines = parse_yaml(base_text, base_file)
     if not isinstance(base_data, dict):
         raise ScenarioError(
@@ -225,7 +230,7 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
                 "give `names:`, or label the values: `key.path: {label: value, ...}`",
             )
     if r.issues:
-        raise ScenarioError(r.issues)
+        raise ScenarioError(r.issues, more=r.more_issues)
 
     texts: dict[str, str] = {}
     case_runs: dict[str, int] = {}
@@ -342,12 +347,8 @@ def value_label(key_path: str, value: Any) -> str:
 # --------------------------------------------------------------------------- helpers
 
 
-def _read_text(path: Path, expected: str, file: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        got = "no such file" if isinstance(exc, FileNotFoundError) else f"{type(exc).__name__}"
-        raise ScenarioError([Issue("", expected, got, file=file)]) from None
+def _read_text(path: Path, what: str) -> str:
+    return read_input_text(path, what)
 
 
 def _integer(r: Reader, m: dict, key: str, expected: str, low: int) -> int | None:

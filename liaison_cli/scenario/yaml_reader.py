@@ -25,7 +25,16 @@ from liaison_cli.errors import Issue, ScenarioError
 from liaison_cli.frames import Primary
 from liaison_cli.scenario.assemble import DYNAMICS_BUILDERS, SYSTEM_PRESETS
 from liaison_cli.scenario.campaign_reader import CAMPAIGN_SECTIONS, read_campaign_sections
-from liaison_cli.scenario.checks import NAME_TEXT, Reader, describe, join_path, listing
+from liaison_cli.scenario.checks import (
+    MAX_DEPTH,
+    MAX_FILE_BYTES,
+    NAME_TEXT,
+    LimitExceeded,
+    Reader,
+    describe,
+    join_path,
+    listing,
+)
 from liaison_cli.scenario.links_reader import read_links
 from liaison_cli.scenario.model import (
     DynamicsSettings,
@@ -71,15 +80,40 @@ def load_default_scenario() -> Scenario:
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """Read and validate a scenario file; raise one ScenarioError listing every problem."""
+    text = read_input_text(Path(path), "scenario")
+    return _load(text, str(path), Path(path))
+
+
+def read_input_text(path: Path, what: str) -> str:
+    """Return the text of an input file (a scenario or a sweep), UTF-8, at most MAX_FILE_BYTES.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file: missing, a directory, unreadable, too large, or not UTF-8 (with the
+        line of the first bad byte).
+    """
     file = str(path)
+    expected = f"a readable UTF-8 {what} file"
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        got = (
-            "no such file" if isinstance(exc, FileNotFoundError) else f"{type(exc).__name__}: {exc}"
+        size = path.stat().st_size
+        if path.is_dir():
+            raise IsADirectoryError(file)
+        if size > MAX_FILE_BYTES:
+            got = f"{size:,} bytes (a {what} file is a few kB; the limit is {MAX_FILE_BYTES:,})"
+            raise ScenarioError([Issue("", expected, got, file=file)])
+        data = path.read_bytes()
+    except OSError as exc:
+        got = {FileNotFoundError: "no such file", IsADirectoryError: "a directory"}.get(
+            type(exc), f"{type(exc).__name__}: {exc.strerror or exc}"
         )
-        raise ScenarioError([Issue("", "a readable UTF-8 scenario file", got, file=file)]) from None
-    return _load(text, file, Path(path))
+        raise ScenarioError([Issue("", expected, got, file=file)]) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        got = f"the byte {data[exc.start : exc.start + 1]!r}, not UTF-8"
+        raise ScenarioError([Issue("", expected, got, line, file)]) from None
 
 
 def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
@@ -91,7 +125,9 @@ def _load(text: str, file: str, source_path: Path | None) -> Scenario:
     reader, data = _parse(text, file, "scenario")
     scenario = _read_scenario(reader, data, text, source_path)  # with the parser's issues
     if reader.issues or scenario is None:
-        raise ScenarioError(sorted(reader.issues, key=lambda issue: issue.line or 0))
+        raise ScenarioError(
+            sorted(reader.issues, key=lambda issue: issue.line or 0), more=reader.more_issues
+        )
     return scenario
 
 
@@ -115,26 +151,93 @@ def parse_yaml(text: str, file: str, what: str = "scenario") -> tuple[Any, dict[
     """
     reader, data = _parse(text, file, what)
     if reader.issues:
-        raise ScenarioError(sorted(reader.issues, key=lambda issue: issue.line or 0))
+        raise ScenarioError(
+            sorted(reader.issues, key=lambda issue: issue.line or 0), more=reader.more_issues
+        )
     return data, reader.lines
 
 
+class _DepthLimitedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader composing at most MAX_DEPTH levels of nesting: its composer
+    recurses once per level, so a file of 500 nested lists used to end in RecursionError."""
+
+    def __init__(self, stream: str):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise _TooDeep(mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+class _TooDeep(Exception):
+    def __init__(self, line: int):
+        super().__init__(line)
+        self.line = line
+
+
 def _parse(text: str, file: str, what: str) -> tuple[Reader, Any]:
-    """Return a Reader holding the line marks (and any refusals) and the plain data."""
+    """Return a Reader holding the line marks (and any refusals) and the plain data.
+
+    Refuses (one ScenarioError) invalid YAML, characters YAML does not allow (NUL and other
+    control characters), nesting deeper than MAX_DEPTH, more than MAX_NODES values once aliases
+    are expanded, and over-long strings and numbers (checks.py gives the limits).
+    """
+    if len(text) > MAX_FILE_BYTES:
+        got = f"{len(text):,} characters (the limit is {MAX_FILE_BYTES:,})"
+        raise ScenarioError([Issue("", f"a {what} of a few kB", got, None, file)])
     reader = Reader(file)
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = _DepthLimitedLoader(text)
+    except yaml.reader.ReaderError as exc:  # a character YAML forbids (NUL, most controls)
+        raise ScenarioError([_reader_issue(exc, text, file)]) from None
     try:
         root = loader.get_single_node()
+    except yaml.reader.ReaderError as exc:
+        raise ScenarioError([_reader_issue(exc, text, file)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark  # 0-based
         line = mark.line + 1 if mark else None
         got = " ".join(text for text in (exc.context, exc.problem) if text)
         raise ScenarioError([Issue("", "valid YAML", got, line, file)]) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(
+            [Issue("", "valid YAML", str(exc).splitlines()[0], None, file)]
+        ) from None
+    except _TooDeep as exc:
+        expected = f"mappings and lists nested at most {MAX_DEPTH} deep"
+        raise ScenarioError([Issue("", expected, "deeper nesting", exc.line, file)]) from None
     finally:
         loader.dispose()
     if root is None:
         raise ScenarioError([Issue("", f"a mapping of {what} keys", "an empty file", 1, file)])
-    return reader, reader.plain(root, "", loader, frozenset())
+    try:
+        return reader, reader.plain(root, "", loader, frozenset())
+    except LimitExceeded as exc:
+        raise ScenarioError([exc.issue]) from None
+
+
+def _reader_issue(exc: yaml.reader.ReaderError, text: str, file: str) -> Issue:
+    """The issue of a character YAML does not accept, with its line and code point."""
+    line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
+    character = exc.character  # PyYAML gives the code point (an int) or the character
+    if isinstance(character, str) and len(character) == 1:
+        character = ord(character)
+    code = f"U+{character:04X}" if isinstance(character, int) else repr(character)
+    return Issue(
+        "",
+        "printable characters only (YAML allows no NUL or other control characters but tab "
+        "and line breaks)",
+        f"the character {code}",
+        line,
+        file,
+    )
 
 
 def read_scenario_data(
@@ -170,7 +273,9 @@ def read_scenario_data(
     reader.lines.update(lines)
     scenario = _read_scenario(reader, data, text, source_path)
     if reader.issues or scenario is None:
-        raise ScenarioError(sorted(reader.issues, key=lambda issue: issue.line or 0))
+        raise ScenarioError(
+            sorted(reader.issues, key=lambda issue: issue.line or 0), more=reader.more_issues
+        )
     return scenario
 
 
