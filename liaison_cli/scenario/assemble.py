@@ -15,6 +15,13 @@ from typing import Any
 import numpy as np
 
 from liaison_cli import constants
+from liaison_cli.campaign.budget import (
+    MAX_EPOCHS,
+    CampaignSize,
+    available_memory_bytes,
+    campaign_size,
+    epoch_count,
+)
 from liaison_cli.campaign.monte_carlo import (
     BiasRealisation,
     BiasStrategy,
@@ -27,7 +34,7 @@ from liaison_cli.campaign.monte_carlo import (
     Requirement,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
-from liaison_cli.errors import LiaisonError, ScenarioError
+from liaison_cli.errors import Issue, LiaisonError, ScenarioError
 from liaison_cli.frames import (
     CanonicalUnits,
     Primary,
@@ -141,9 +148,42 @@ def assemble(scenario: Scenario) -> Simulation:
         for i, sc in enumerate(scenario.spacecraft)
     )
     links = tuple(build_crosslink(link) for link in scenario.links)
-    return Simulation(
+    simulation = Simulation(
         system=system, spacecraft=spacecraft, t_end_s=scenario.duration_s, links=links
     )
+    _check_link_ends_apart(scenario, simulation)
+    return simulation
+
+
+#: Closest the two ends of a link may start, m: a crosslink needs a distance (its budget and
+#: partials divide by it).
+MIN_LINK_DISTANCE_M = 1.0
+
+
+def _check_link_ends_apart(scenario: Scenario, simulation: Simulation) -> None:
+    """Refuse a link whose two ends start at the same place (issue 10: `run`, `linkbudget` and
+    `observability` stopped on ``distance_m must be a positive, finite number``)."""
+    length_m = simulation.system.units.length_m
+    issues = []
+    for i, link in enumerate(simulation.links):
+        a = simulation.spacecraft_index(link.initiator)
+        b = simulation.spacecraft_index(link.transponder)
+        ra = np.asarray(simulation.spacecraft[a].state_rot_nd[:3])
+        rb = np.asarray(simulation.spacecraft[b].state_rot_nd[:3])
+        distance_m = float(np.linalg.norm(ra - rb)) * length_m
+        if not distance_m >= MIN_LINK_DISTANCE_M:
+            later = max(a, b)
+            issues.append(
+                scenario.issue(
+                    f"spacecraft[{later}].initial_state",
+                    f"a start at least {MIN_LINK_DISTANCE_M:g} m from the other end of link "
+                    f"{link.name!r}",
+                    f"{distance_m:.3g} m from {simulation.spacecraft[min(a, b)].name!r}",
+                    f"links[{i}] joins two spacecraft that start at the same place",
+                )
+            )
+    if issues:
+        raise ScenarioError(issues)
 
 
 def build_crosslink(settings: LinkSettings) -> Crosslink:
@@ -413,6 +453,9 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             velocity_m_s=out.requirement_velocity_m_s,
             spacecraft=out.requirement_spacecraft or names,
         )
+    after_day = out.after_day
+    if after_day is None:  # the paper's day 6, or half the arc when shorter
+        after_day = min(DEFAULT_AFTER_DAY, 0.5 * scenario.duration_s / constants.SECONDS_PER_DAY)
     setup = CampaignSetup(
         name=scenario.name,
         system=system,
@@ -439,10 +482,104 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             initial_position_error_m=mc.initial_position_error_m,
             initial_velocity_error_m_s=mc.initial_velocity_error_m_s,
         ),
-        after_day=out.after_day,
+        after_day=after_day,
         requirement=requirement,
     )
+    issues = campaign_issues(scenario, setup)
+    if issues:
+        raise ScenarioError(issues)
     return setup, out.store_every_s
+
+
+#: Statistics "after day N" when ``output.after_day`` is not given: the paper's day 6 (Table
+#: MCtable), or half the arc for an arc of 12 days or less.
+DEFAULT_AFTER_DAY = 6.0
+#: Most fixed propagation steps per filter interval (``filter.substeps``): at 60 s, 60 ms steps.
+MAX_SUBSTEPS = 1000
+
+
+def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
+    """Return what makes a scenario's campaign unrunnable though each key is valid alone: a
+    cadence longer than the arc (no measurement), more epochs than MAX_EPOCHS, an
+    ``output.after_day`` beyond the arc, more than MAX_SUBSTEPS substeps. ``liaison validate``
+    and ``liaison run`` both refuse these, with the keys to change."""
+    issues = []
+    duration_s = scenario.duration_s
+    for i, link in enumerate(scenario.links):
+        if link.cadence_s > duration_s:
+            issues.append(
+                scenario.issue(
+                    f"links[{i}].cadence_s",
+                    f"a cadence no longer than duration_s ({duration_s:g} s), or the link "
+                    "never measures",
+                    f"{link.cadence_s:g} s",
+                )
+            )
+    if not issues:
+        n_epochs = epoch_count(setup)
+        if n_epochs > MAX_EPOCHS:
+            shortest = min(range(len(scenario.links)), key=lambda i: scenario.links[i].cadence_s)
+            issues.append(
+                scenario.issue(
+                    "duration_s",
+                    f"at most {MAX_EPOCHS:,} filter epochs (duration_s / the shortest cadence)",
+                    f"{_count(n_epochs)} epochs ({duration_s:g} s every "
+                    f"{scenario.links[shortest].cadence_s:g} s)",
+                    f"shorten duration_s or lengthen links[{shortest}].cadence_s",
+                )
+            )
+    given_after = scenario.campaign.output.after_day
+    arc_days = duration_s / constants.SECONDS_PER_DAY
+    if given_after is not None and not given_after < arc_days:
+        issues.append(
+            scenario.issue(
+                "output.after_day",
+                f"a day within the arc (below duration_s / 86400 = {arc_days:g} days): the "
+                "statistics 'after day N' need epochs after it",
+                f"{given_after:g}",
+            )
+        )
+    if setup.filter.substeps > MAX_SUBSTEPS:
+        issues.append(
+            scenario.issue(
+                "filter.substeps",
+                f"at most {MAX_SUBSTEPS} fixed steps per measurement interval",
+                str(setup.filter.substeps),
+                "substeps split each interval of the filter's fixed-step DOP853 propagation "
+                "(docs/design/propagator.md); the paper scenarios use 1",
+            )
+        )
+    return issues
+
+
+def _count(n: int) -> str:
+    return f"{n:,}" if n < 10**15 else f"{float(n):.3g}"
+
+
+def check_campaign_memory(
+    scenario: Scenario, setup: CampaignSetup, n_runs: int | None = None, *, concurrent: int = 1
+) -> CampaignSize:
+    """Return the campaign's size (campaign/budget.py) with ``n_runs`` runs; raise
+    ScenarioError when ``concurrent`` such campaigns at once need more memory than this machine
+    has available."""
+    size = campaign_size(setup, n_runs)
+    available = available_memory_bytes()
+    needed = size.memory_bytes * concurrent
+    if available is not None and needed > available:
+        at_once = f", {concurrent} at once" if concurrent > 1 else ""
+        raise ScenarioError(
+            [
+                scenario.issue(
+                    "duration_s",
+                    f"a campaign that fits in the memory available ({available / 2**30:.1f} GiB)",
+                    f"about {needed / 2**30:.1f} GiB ({size.n_runs} runs x {size.n_epochs:,} "
+                    f"epochs x {size.n_states} states{at_once})",
+                    "shorten duration_s, lengthen the links' cadence_s, or run fewer runs "
+                    "(monte_carlo.runs, --runs)",
+                )
+            ]
+        )
+    return size
 
 
 _BODY_RADII_M = {Primary.MOON: constants.RADIUS_MOON_M, Primary.EARTH: constants.RADIUS_EARTH_M}

@@ -34,6 +34,9 @@ from liaison_cli.scenario.assemble import Simulation
 #: extremes and gap edges, refined between samples (visibility.py), are good to metres and
 #: seconds.
 SURVEY_STEP_S = 60.0
+#: Most epochs of a survey's grid: a longer arc is surveyed at a wider step (a year at 60 s is
+#: 525,601 epochs; 100 years would be 53 million).
+MAX_SURVEY_POINTS = 1_000_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -96,6 +99,7 @@ def survey_links(
     if distance_m is not None and not (np.isfinite(distance_m) and distance_m > 0.0):
         raise InputError(f"distance_m must be a positive distance (m), got {distance_m!r}")
     system = simulation.system
+    step_s = max(step_s, simulation.t_end_s / MAX_SURVEY_POINTS)  # the record states the step
     t_s = survey_grid_s(simulation.t_end_s, step_s)
     initial_states_si = system.units.state_to_si(
         np.stack([sc.state_rot_nd for sc in simulation.spacecraft])

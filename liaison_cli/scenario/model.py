@@ -422,7 +422,7 @@ class MonteCarloSectionSettings:
 class OutputSectionSettings:
     """``output:``: statistics window, requirement, and what the results file stores."""
 
-    after_day: float = 6.0
+    after_day: float | None = None  # None: DEFAULT_AFTER_DAY, or half the arc if shorter
     requirement_position_m: float | None = 1000.0
     requirement_velocity_m_s: float | None = 0.01
     requirement_spacecraft: tuple[str, ...] | None = None  # None: every spacecraft

@@ -152,6 +152,17 @@ class Sweep:
         return tuple(case for case in self.cases if not wanted or case.name in wanted)
 
 
+def is_sweep_file(path: str | Path) -> bool:
+    """Return True if ``path`` reads as a sweep file (top-level ``base`` and ``axes``, no
+    ``spacecraft``), False otherwise, unreadable or invalid YAML included (the scenario reader
+    then reports what is wrong)."""
+    try:
+        data, _ = parse_yaml(read_input_text(Path(path), "sweep"), str(path), "sweep")
+    except ScenarioError:
+        return False
+    return isinstance(data, dict) and {"base", "axes"} <= set(data) and "spacecraft" not in data
+
+
 def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = None) -> Sweep:
     """Read a sweep file, expand its cases and validate each; raise one ScenarioError.
 

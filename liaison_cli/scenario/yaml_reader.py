@@ -49,6 +49,10 @@ from liaison_cli.scenario.model import (
 )
 from liaison_cli.scenario.observability_reader import read_observability
 
+#: Longest arc, s: 100 Julian years. The CRTBP has no date, but no mission analysis needs more,
+#: and every grid over the arc is sized from it.
+MAX_DURATION_S = 100 * 365.25 * 86400.0
+
 #: Top-level sections accepted and kept raw for the issues that will own them.
 RESERVED_SECTIONS = ("measurements",)
 _TOP_REQUIRED = ("name", "duration_s", "dynamics", "spacecraft")
@@ -290,7 +294,13 @@ def _read_scenario(r: Reader, data: Any, text: str, source_path: Path | None) ->
         return None
     name = r.text(top, "", "name", "a non-empty name", re.compile(r".*\S.*", re.DOTALL))
     epoch_tdb = _read_epoch(r, top)
-    duration_s = r.number(top, "", "duration_s", "a positive duration (s)", lambda x: x > 0)
+    duration_s = r.number(
+        top,
+        "",
+        "duration_s",
+        f"a positive duration of at most {MAX_DURATION_S:.4g} s (100 years)",
+        lambda x: 0 < x <= MAX_DURATION_S,
+    )
     dynamics = _read_dynamics(r, top["dynamics"]) if "dynamics" in top else None
     spacecraft = _read_spacecraft(r, top["spacecraft"]) if "spacecraft" in top else None
     links = ()

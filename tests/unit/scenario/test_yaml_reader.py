@@ -24,6 +24,7 @@ from liaison_cli.scenario import (
     load_scenario,
     load_scenario_text,
 )
+from liaison_cli.scenario.yaml_reader import MAX_DURATION_S
 
 REPO = Path(__file__).resolve().parents[3]
 DATA = REPO / "tests" / "data" / "scenarios"
@@ -247,7 +248,8 @@ def test_exponent_without_dot_is_a_float(text, value):
     assert scenario.duration_s == value and isinstance(scenario.duration_s, float)
 
 
-@given(st.floats(min_value=1e-300, max_value=1e300, allow_nan=False, allow_infinity=False))
+# duration_s carries the float: any repr up to its limit (100 years) reads back exactly.
+@given(st.floats(min_value=1e-300, max_value=MAX_DURATION_S, allow_nan=False, allow_infinity=False))
 def test_any_python_float_repr_reads_back_exactly(duration_s):
     text = HEAD.replace("86400.0", repr(duration_s)) + "spacecraft:\n" + LUMIO
     scenario = load_scenario_text(text)
