@@ -7,13 +7,13 @@ the stride of the stored time series and the float32 choice.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import enum
 import json
 import math
 import os
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -30,7 +30,8 @@ from liaison_cli.campaign.result import (
     ConsistencySummary,
     SpacecraftSummary,
 )
-from liaison_cli.errors import LiaisonError
+from liaison_cli.errors import OutputPathError, ResultsFileError
+from liaison_cli.results.atomic import HDF5_LOCKING, atomic_output
 from liaison_cli.results.layout import (
     COMPONENT_NAMES,
     COMPONENT_UNITS,
@@ -41,6 +42,7 @@ from liaison_cli.results.layout import (
     GRAMIAN_FIELDS,
     LAYOUT,
     OBSERVABILITY_LAYOUT,
+    OBSERVABILITY_OPTIONAL,
     OPTIONAL,
     PER_COMPONENT,
     PER_MODEL_PARAMETER,
@@ -54,6 +56,13 @@ from liaison_cli.results.layout import (
     STATUS_NAMES_ATTR,
     path_for,
     render_units,
+)
+from liaison_cli.results.reading import (
+    Reader,
+    file_format,
+    guarded,
+    open_file,
+    text,
 )
 
 #: gzip level of the compressed datasets: 4 is within a few % of 9 on our arrays, and faster.
@@ -104,6 +113,8 @@ class StoredCampaign:
     full_covariance : np.ndarray | None
         ``(n_runs, T_stored, n, n)`` filter covariance, units ``state_units[i]`` times
         ``state_units[j]``, when it was written; else None.
+    scenario_fingerprint : str | None
+        The ``scenario_fingerprint`` root attribute; None in files written without one.
     """
 
     result: CampaignResult
@@ -116,6 +127,7 @@ class StoredCampaign:
     stored_index: np.ndarray
     significant_bits: int | None
     full_covariance: np.ndarray | None = None
+    scenario_fingerprint: str | None = None
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -208,12 +220,15 @@ def write_campaign(
     store_every_s: float | None = 1800.0,
     full_covariance: np.ndarray | None = None,
     significant_bits: int | None = DEFAULT_SIGNIFICANT_BITS,
+    scenario_fingerprint: str | None = None,
 ) -> Path:
     """Write a campaign to an HDF5 results file, atomically, and return its path.
 
-    The file is written to ``<name>.tmp-<pid>`` in the same directory and renamed to ``path``
-    only when complete; on any failure the temporary file is removed and the exception
-    re-raised, so ``path`` holds either its previous content or the whole new file.
+    The file is written to a locked temporary ``<name>.tmp-<pid>-<token>`` in the same
+    directory and renamed to ``path`` only when complete; on any failure the temporary file is
+    removed and the exception re-raised, so ``path`` holds either its previous content or the
+    whole new file. Temporaries that killed writers left beside ``path`` are removed first
+    (``results.atomic``).
 
     Parameters
     ----------
@@ -241,6 +256,10 @@ def write_campaign(
         the default 16 bounds the relative rounding error by 2**-16, 1.5e-5, and keeps the
         paper-sized file under 15 MB, docs/design/results-file.md). None stores them as
         float64, so that with ``store_every_s=None`` the file reads back bit for bit.
+    scenario_fingerprint : str, optional
+        The scenario's fingerprint (``Scenario.fingerprint``, a SHA-256 hex string), stored as
+        the root attribute ``scenario_fingerprint``: :func:`write_observability` compares it
+        before adding a group to the file.
 
     Returns
     -------
@@ -299,6 +318,8 @@ def write_campaign(
         # 0 means every epoch: an HDF5 attribute cannot hold None.
         "store_every_s": 0.0 if store_every_s is None else float(store_every_s),
     }
+    if scenario_fingerprint is not None:
+        root_attrs["scenario_fingerprint"] = str(scenario_fingerprint)
 
     _atomic_write(path, root_attrs, items, groups)
     return path
@@ -313,17 +334,15 @@ def _atomic_write(
     extend: bool = False,
     replace_group: str | None = None,
 ) -> None:
-    """Write ``items`` to ``<name>.tmp-<pid>`` and rename it to ``path`` when complete.
+    """Write ``items`` to a locked temporary beside ``path`` and rename it when complete.
 
     With ``extend``, the temporary file starts as a copy of ``path`` (a results file), from
     which ``replace_group`` is removed first; otherwise it starts empty. On any failure the
     temporary file is removed and the exception re-raised: ``path`` keeps its old content.
     """
-    temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
-        if extend:
-            shutil.copyfile(path, temporary)
-        with h5py.File(temporary, "a" if extend else "w", track_order=True) as file:
+    with atomic_output(path, copy_from=path if extend else None) as temporary:
+        mode = "a" if extend else "w"
+        with h5py.File(temporary, mode, track_order=True, locking=HDF5_LOCKING) as file:
             if replace_group is not None and replace_group in file:
                 del file[replace_group]
             for key, value in root_attrs.items():
@@ -334,11 +353,6 @@ def _atomic_write(
                 group = _require_group(file, group_path)
                 for key, value in attrs.items():
                     group.attrs[key] = value
-        _fsync(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
 
 
 def read_campaign(path: str | os.PathLike, *, group: str | None = None) -> StoredCampaign:
@@ -360,61 +374,64 @@ def read_campaign(path: str | os.PathLike, *, group: str | None = None) -> Store
 
     Raises
     ------
-    LiaisonError
-        When the file is not a liaison results file, is of a newer format version, or lacks
-        a dataset the format requires.
+    ResultsFileError
+        When the file is missing, is not HDF5, is not a liaison results file, is of a newer
+        format version, lacks a dataset the format requires, or cannot be read (a damaged
+        chunk: the message names the dataset).
     """
     path = Path(path)
-    with _open(path) as root:
-        file = _group(root, path, group)
-        format_version = _check_format(file, path)
-        attrs = file.attrs
-        read = _Reader(file, path)
+    with _campaign(path, group) as (read, format_version):
         state_names = read.strings("estimation/state_names")
         state_units = read.strings("estimation/state_units")
         result = CampaignResult(
-            scenario_name=_text(attrs["scenario_name"]),
+            scenario_name=text(read.attribute("", "scenario_name")),
             spacecraft=read.strings("truth/spacecraft"),
             state_names=state_names,
             state_units=state_units,
             observable_names=read.strings("measurements/observable_names"),
             observable_units=read.strings("measurements/observable_units"),
-            bias_strategy=_text(attrs["bias_strategy"]),
-            t_s=read.floats("time/t_s"),
-            measurement_t_s=read.floats("time/measurement_t_s"),
-            truth_states=read.floats("truth/states"),
-            errors=read.floats("estimation/errors"),
-            sigmas=read.floats("estimation/sigmas"),
-            residuals=read.floats("measurements/residuals"),
-            nis=read.floats("measurements/nis"),
-            nees=read.floats("estimation/nees"),
-            measurement_sigma=read.floats("measurements/sigma"),
-            true_bias=read.floats("measurements/true_bias"),
-            **_read_parameters(file, read),
+            bias_strategy=text(read.attribute("", "bias_strategy")),
+            t_s=_floats(read, "time/t_s"),
+            measurement_t_s=_floats(read, "time/measurement_t_s"),
+            truth_states=_floats(read, "truth/states"),
+            errors=_floats(read, "estimation/errors"),
+            sigmas=_floats(read, "estimation/sigmas"),
+            residuals=_floats(read, "measurements/residuals"),
+            nis=_floats(read, "measurements/nis"),
+            nees=_floats(read, "estimation/nees"),
+            measurement_sigma=_floats(read, "measurements/sigma"),
+            true_bias=_floats(read, "measurements/true_bias"),
+            **_read_parameters(read),
             status=read.array("runs/status").astype(np.int8),
             fail_epoch=read.array("runs/fail_epoch").astype(np.int64),
-            seed=int(attrs["seed"]),
+            seed=int(read.attribute("", "seed")),
             elapsed_s=float(read.array("run/elapsed_s")),
-            summary=_read_summary(file, path),
+            summary=_read_summary(read),
             crlb_sigmas=(
-                read.floats("estimation/crlb_sigmas") if "estimation/crlb_sigmas" in file else None
+                _floats(read, "estimation/crlb_sigmas")
+                if read.has("estimation/crlb_sigmas")
+                else None
             ),
         )
-        store_every_s = float(attrs["store_every_s"])
-        bits = read.dataset("estimation/errors").attrs.get("significant_bits")
+        store_every_s = float(read.attribute("", "store_every_s"))
+        bits = read.attribute("estimation/errors", "significant_bits", None)
+        fingerprint = read.attribute("", "scenario_fingerprint", None)
         return StoredCampaign(
             result=result,
             scenario_text=read.text("scenario/text"),
-            resolved_parameters=json.loads(read.text("scenario/resolved")),
-            software_version=_text(attrs["software_version"]),
-            created_utc=_text(attrs["created"]),
+            resolved_parameters=_json(read, "scenario/resolved"),
+            software_version=text(read.attribute("", "software_version")),
+            created_utc=text(read.attribute("", "created")),
             format_version=format_version,
             store_every_s=None if store_every_s == 0.0 else store_every_s,
             stored_index=read.array("time/stored_index").astype(np.int64),
             significant_bits=None if bits is None else int(bits),
             full_covariance=(
-                read.floats("estimation/covariance") if "estimation/covariance" in file else None
+                _floats(read, "estimation/covariance")
+                if read.has("estimation/covariance")
+                else None
             ),
+            scenario_fingerprint=None if fingerprint is None else text(fingerprint),
         )
 
 
@@ -432,12 +449,15 @@ def read_summary(path: str | os.PathLike, *, group: str | None = None) -> Campai
     -------
     CampaignSummary
         As written.
+
+    Raises
+    ------
+    ResultsFileError
+        As :func:`read_campaign`.
     """
     path = Path(path)
-    with _open(path) as root:
-        file = _group(root, path, group)
-        _check_format(file, path)
-        return _read_summary(file, path)
+    with _campaign(path, group) as (read, _):
+        return _read_summary(read)
 
 
 @dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
@@ -466,35 +486,36 @@ def read_overview(path: str | os.PathLike, *, group: str | None = None) -> Campa
         The HDF5 file.
     group : str, optional
         The HDF5 group holding the campaign (a sweep case); by default the file's root.
+
+    Raises
+    ------
+    ResultsFileError
+        As :func:`read_campaign`.
     """
     path = Path(path)
-    with _open(path) as root:
-        file = _group(root, path, group)
-        _check_format(file, path)
-        read = _Reader(file, path)
-        attrs = file.attrs
+    with _campaign(path, group) as (read, _):
         return CampaignOverview(
-            scenario_name=_text(attrs["scenario_name"]),
+            scenario_name=text(read.attribute("", "scenario_name")),
             spacecraft=read.strings("truth/spacecraft"),
             state_names=read.strings("estimation/state_names"),
             state_units=read.strings("estimation/state_units"),
-            bias_strategy=_text(attrs["bias_strategy"]),
-            seed=int(attrs["seed"]),
-            n_runs=int(file["runs/status"].shape[0]),
+            bias_strategy=text(read.attribute("", "bias_strategy")),
+            seed=int(read.attribute("", "seed")),
+            n_runs=int(read.dataset("runs/status").shape[0]),
             elapsed_s=float(read.array("run/elapsed_s")),
-            summary=_read_summary(file, path),
+            summary=_read_summary(read),
         )
 
 
-def _read_parameters(file: h5py.File, read: Any) -> dict[str, Any]:
+def _read_parameters(read: Reader) -> dict[str, Any]:
     """The measurement-model parameters of a results file (none in files without them)."""
-    if "measurements/parameter_names" not in file:
+    if not read.has("measurements/parameter_names"):
         return {}
     return {
         "parameter_names": read.strings("measurements/parameter_names"),
         "parameter_units": read.strings("measurements/parameter_units"),
         "parameter_strategies": read.strings("measurements/parameter_strategies"),
-        "true_parameters": read.floats("measurements/true_parameters"),
+        "true_parameters": _floats(read, "measurements/true_parameters"),
     }
 
 
@@ -745,15 +766,6 @@ def _json_default(value: Any) -> Any:
     )
 
 
-def _fsync(path: Path) -> None:
-    """Flush ``path`` to disk, so the rename never publishes a file still in the page cache."""
-    descriptor = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(descriptor)
-    finally:
-        os.close(descriptor)
-
-
 # --------------------------------------------------------------------------- observability
 
 #: Units of Gramian quantities per normalisation: (singular values, their reciprocal).
@@ -788,6 +800,10 @@ class StoredObservability:
         gives axes and units), e.g. ``datasets["local/condition_number"]``.
     software_version, created_utc : str
         Who wrote the group, and when.
+    scenario_name : str
+        The scenario of the study ("" in groups written before it was recorded).
+    scenario_fingerprint : str | None
+        Its fingerprint, when the writer was given one.
     """
 
     normalisation: str
@@ -800,6 +816,8 @@ class StoredObservability:
     datasets: dict[str, Any]
     software_version: str
     created_utc: str
+    scenario_name: str = ""
+    scenario_fingerprint: str | None = None
 
 
 def write_observability(
@@ -809,13 +827,18 @@ def write_observability(
     scenario_text: str,
     resolved_parameters: dict,
     software_version: str,
+    scenario_fingerprint: str | None = None,
+    force: bool = False,
 ) -> Path:
     """Write an observability study as the ``observability/`` group of a results file.
 
-    If ``path`` is a liaison results file (e.g. from ``liaison run``), its other groups are
-    kept and only ``observability/`` is replaced; otherwise a new file is made, holding the
-    scenario (``scenario/text``, ``scenario/resolved``) and the group. Atomic like
-    :func:`write_campaign`: written to a temporary copy and renamed when complete.
+    If ``path`` is a liaison results file (e.g. from ``liaison run``) of the same scenario, its
+    other groups are kept and only ``observability/`` is replaced; if it does not exist, a new
+    file is made, holding the scenario (``scenario/text``, ``scenario/resolved``) and the group.
+    A results file of another scenario, or an existing file that is not a results file, is
+    refused unless ``force`` (:func:`check_observability_output`, which a caller can run before
+    the study). Atomic like :func:`write_campaign`: written to a temporary copy and renamed
+    when complete.
 
     Parameters
     ----------
@@ -824,18 +847,44 @@ def write_observability(
     study : ObservabilityStudy
         What :func:`liaison_cli.campaign.observability.study_observability` returned.
     scenario_text, resolved_parameters, software_version
-        Provenance, as for :func:`write_campaign` (used for a new file).
+        Provenance, as for :func:`write_campaign` (used for a new file; ``scenario_text`` is
+        also compared with an existing file's when either lacks a fingerprint).
+    scenario_fingerprint : str, optional
+        The scenario's fingerprint (``Scenario.fingerprint``), stored on the group (and on the
+        root of a new file) and compared with an existing file's ``scenario_fingerprint``.
+    force : bool
+        Write anyway: into a results file of another scenario (its campaign is kept beside
+        this scenario's group), or over a file that is not a results file (replaced).
 
     Returns
     -------
     Path
         ``path``.
+
+    Raises
+    ------
+    ResultsFileError
+        When ``path`` holds results of another scenario (or cannot be read), without ``force``.
+    OutputPathError
+        When ``path`` exists and is not a liaison results file, without ``force``.
     """
     path = Path(path)
-    extend = _is_results_file(path)
+    extend = check_observability_output(
+        path,
+        scenario_name=study.scenario_name,
+        scenario_text=scenario_text,
+        scenario_fingerprint=scenario_fingerprint,
+        force=force,
+    )
     items, groups = _observability_items(study)
     created = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
-    groups["observability"] = {"software_version": software_version, "created": created}
+    groups["observability"] = {
+        "software_version": software_version,
+        "created": created,
+        "scenario_name": study.scenario_name,
+    }
+    if scenario_fingerprint is not None:
+        groups["observability"]["scenario_fingerprint"] = str(scenario_fingerprint)
     root_attrs: dict[str, Any] = {}
     if not extend:
         root_attrs = {
@@ -845,6 +894,8 @@ def write_observability(
             "created": created,
             "scenario_name": study.scenario_name,
         }
+        if scenario_fingerprint is not None:
+            root_attrs["scenario_fingerprint"] = str(scenario_fingerprint)
         resolved_json = json.dumps(resolved_parameters, default=_json_default)
         items = [
             _Item("scenario/text", "scenario/text", scenario_text, "1", {}),
@@ -855,14 +906,83 @@ def write_observability(
     return path
 
 
-def _is_results_file(path: Path) -> bool:
+def check_observability_output(
+    path: str | os.PathLike,
+    *,
+    scenario_name: str,
+    scenario_text: str,
+    scenario_fingerprint: str | None = None,
+    force: bool = False,
+) -> bool:
+    """Check that an observability study of a scenario may be written to ``path``, before it
+    is computed; return True if ``path`` is a results file to extend, False for a new file.
+
+    The scenarios are the same when both fingerprints are known and equal; when either is
+    missing (a file written before fingerprints, or no fingerprint given), when the stored
+    ``scenario/text`` equals ``scenario_text``.
+
+    Parameters
+    ----------
+    path : str | os.PathLike
+        The output file (need not exist).
+    scenario_name, scenario_text : str
+        The scenario of the study: its name (for the messages) and YAML text as given.
+    scenario_fingerprint : str, optional
+        Its fingerprint (``Scenario.fingerprint``).
+    force : bool
+        Accept a results file of another scenario (extended), or any other existing file
+        (replaced by a new one).
+
+    Raises
+    ------
+    ResultsFileError
+        When ``path`` is a results file of another scenario, or cannot be read, and not
+        ``force``.
+    OutputPathError
+        When ``path`` exists and is not a liaison results file, and not ``force``.
+    """
+    path = Path(path)
+    if not path.exists():
+        return False
     if not path.is_file():
-        return False
-    try:
-        with h5py.File(path, "r") as file:
-            return _text(file.attrs.get("format", "")) == FORMAT_NAME
-    except OSError:
-        return False
+        raise OutputPathError(
+            f"{path} exists and is not a file; give a results file name (--output), e.g. "
+            f"{path / 'results.h5'}"
+        )
+    found = file_format(path)
+    if found != FORMAT_NAME:
+        if force:
+            return False
+        what = "not an HDF5 file" if found is None else f"not a liaison results file ({found!r})"
+        if found == "":
+            what = "an HDF5 file, but not a liaison results file"
+        raise OutputPathError(
+            f"{path} exists and is {what}; writing the observability group would replace it: "
+            "choose another --output, or pass --force to replace it"
+        )
+    if force:
+        return True
+    with open_file(path) as file, guarded(path):
+        read = Reader(file, path, required_by=_REQUIRED_BY, optional=OPTIONAL)
+        stored_name = text(read.attribute("", "scenario_name", "?"))
+        stored_fingerprint = read.attribute("", "scenario_fingerprint", None)
+        if stored_fingerprint is not None and scenario_fingerprint is not None:
+            same = text(stored_fingerprint) == scenario_fingerprint
+            how = (
+                f"fingerprint {text(stored_fingerprint)[:12]}..., the scenario given has "
+                f"{scenario_fingerprint[:12]}..."
+            )
+        else:
+            same = read.text("scenario/text") == scenario_text
+            how = "its scenario text differs from the scenario given"
+    if not same:
+        raise ResultsFileError(
+            f"{path} holds results of scenario {stored_name!r}, not of scenario "
+            f"{scenario_name!r} ({how}); its campaign and this observability study would "
+            "describe different scenarios: choose another --output, or pass --force to write "
+            "the group there anyway"
+        )
+    return True
 
 
 def _observability_items(study: ObservabilityStudy) -> tuple[list[_Item], dict[str, dict]]:
@@ -951,122 +1071,123 @@ def read_observability(path: str | os.PathLike) -> StoredObservability:
 
     Raises
     ------
-    LiaisonError
-        When the file is not a liaison results file, is newer, or has no ``observability/``
-        group (run ``liaison observability`` on it first).
+    ResultsFileError
+        When the file is missing, not a liaison results file, newer, has no
+        ``observability/`` group (:func:`has_observability` tells; run ``liaison
+        observability`` on it first), or cannot be read (the message names the dataset).
     """
     path = Path(path)
-    with _open(path) as file:
-        _check_format(file, path)
-        if "observability" not in file:
-            raise LiaisonError(
+    with _campaign(path, None) as (root, _):
+        if not root.has("observability"):
+            raise ResultsFileError(
                 f"{path} has no observability/ group; write one with "
                 f"'liaison observability --output {path}'"
             )
-        group = file["observability"]
-        datasets: dict[str, Any] = {}
+        read = Reader(
+            root.node("observability"),
+            path,
+            required_by="the observability/ group",
+            optional=frozenset(
+                key.removeprefix("observability/") for key in OBSERVABILITY_OPTIONAL
+            ),
+        )
+        names: list[str] = []
+        read.group.visititems(
+            lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None
+        )
+        datasets: dict[str, Any] = {name: read.value(name) for name in names}
 
-        def collect(name: str, obj: Any) -> None:
-            if isinstance(obj, h5py.Dataset):
-                value = obj.asstr()[()] if h5py.check_string_dtype(obj.dtype) else obj[()]
-                datasets[name] = value
-
-        group.visititems(collect)
+        def need(key: str) -> Any:
+            if key not in datasets:
+                raise read.missing(key)
+            return datasets[key]
 
         def strings(key: str) -> tuple[str, ...]:
-            return tuple(str(v) for v in datasets[key])
+            return tuple(str(v) for v in need(key))
 
+        fingerprint = read.attribute("", "scenario_fingerprint", None)
         return StoredObservability(
-            normalisation=str(datasets["normalisation"]),
-            crlb_prior=str(datasets["crlb_prior"]),
+            normalisation=str(need("normalisation")),
+            crlb_prior=str(need("crlb_prior")),
             state_names=strings("state_names"),
-            condition_number=float(datasets["gramian/condition_number"]),
-            unobservability_index=float(datasets["gramian/unobservability_index"]),
-            singular_values=np.asarray(datasets["gramian/singular_values"], dtype=np.float64),
+            condition_number=float(need("gramian/condition_number")),
+            unobservability_index=float(need("gramian/unobservability_index")),
+            singular_values=np.asarray(need("gramian/singular_values"), dtype=np.float64),
             ranking=strings("gramian/ranking"),
             datasets=datasets,
-            software_version=_text(group.attrs["software_version"]),
-            created_utc=_text(group.attrs["created"]),
+            software_version=text(read.attribute("", "software_version")),
+            created_utc=text(read.attribute("", "created")),
+            scenario_name=text(read.attribute("", "scenario_name", "")),
+            scenario_fingerprint=None if fingerprint is None else text(fingerprint),
         )
+
+
+def has_observability(path: str | os.PathLike) -> bool:
+    """Return True if ``path`` is a liaison results file with an ``observability/`` group.
+
+    Raises
+    ------
+    ResultsFileError
+        When the file is missing, not a liaison results file, or cannot be read: only a
+        readable results file without the group gives False.
+    """
+    path = Path(path)
+    with _campaign(path, None) as (read, _):
+        return read.has("observability") and isinstance(read.node("observability"), h5py.Group)
 
 
 # --------------------------------------------------------------------------- reading
 
-
-def _open(path: Path) -> h5py.File:
-    """Open ``path`` for reading; a file that is not HDF5 at all raises LiaisonError."""
-    if not path.is_file():
-        raise LiaisonError(f"results file {path} does not exist; give the file 'liaison run' wrote")
-    try:
-        return h5py.File(path, "r")
-    except OSError as error:
-        raise LiaisonError(
-            f"{path} is not an HDF5 file ({error}); give a results file written by 'liaison run'"
-        ) from error
+#: What a missing dataset of a campaign is required by, for the messages.
+_REQUIRED_BY = f"results format version {FORMAT_VERSION}"
 
 
-def _group(file: h5py.File, path: Path, group: str | None) -> h5py.Group:
-    """Return the group of ``file`` holding a campaign (the root when ``group`` is None)."""
-    if group is None:
-        return file
-    if group not in file or not isinstance(file[group], h5py.Group):
-        raise LiaisonError(
-            f"{path} has no group {group!r}; list a sweep file's cases with "
-            "'liaison sweep FILE --list' or h5ls"
-        )
-    return file[group]
+@contextlib.contextmanager
+def _campaign(path: Path, group: str | None) -> Iterator[tuple[Reader, int]]:
+    """Open a results file, check its format and yield a Reader of the campaign's group (the
+    root when ``group`` is None) and the format version; every failure is ResultsFileError."""
+    with open_file(path) as root, guarded(path):
+        read = Reader(root, path, required_by=_REQUIRED_BY, optional=OPTIONAL)
+        if group is not None:
+            node = read.node(group) if read.has(group) else None
+            if not isinstance(node, h5py.Group):
+                raise ResultsFileError(
+                    f"{path} has no group {group!r}; list a sweep file's cases with "
+                    "'liaison sweep FILE --list' or h5ls"
+                )
+            read = Reader(node, path, required_by=_REQUIRED_BY, optional=OPTIONAL)
+        yield read, _check_format(read)
 
 
-def _check_format(file: h5py.File, path: Path) -> int:
-    """Return the file's format version; raise LiaisonError for a foreign or newer file."""
-    name = _text(file.attrs.get("format", ""))
+def _check_format(read: Reader) -> int:
+    """Return the file's format version; raise ResultsFileError for a foreign or newer file."""
+    name = text(read.attribute("", "format", ""))
     if name != FORMAT_NAME:
-        raise LiaisonError(
-            f"{path} is not a liaison results file (root attribute format={name!r}, expected "
-            f"{FORMAT_NAME!r}); give a file written by 'liaison run'"
+        raise ResultsFileError(
+            f"{read.path} is not a liaison results file (root attribute format={name!r}, "
+            f"expected {FORMAT_NAME!r}); give a file written by 'liaison run'"
         )
-    version = int(file.attrs["format_version"])
+    version = int(read.attribute("", "format_version"))
     if version > FORMAT_VERSION:
-        raise LiaisonError(
-            f"{path} has results format version {version}, this liaison reads up to "
+        raise ResultsFileError(
+            f"{read.path} has results format version {version}, this liaison reads up to "
             f"{FORMAT_VERSION}; upgrade liaison to read it"
         )
     return version
 
 
-class _Reader:
-    """Dataset access with an actionable error for a missing dataset."""
-
-    def __init__(self, file: h5py.File, path: Path):
-        self._file = file
-        self._path = path
-
-    def dataset(self, key: str) -> Any:
-        if key not in self._file:
-            optional = " (optional)" if key in OPTIONAL else ""
-            raise LiaisonError(
-                f"{self._path} lacks dataset {key!r}{optional}, which results format version "
-                f"{FORMAT_VERSION} requires; the file is incomplete or was edited, rerun the "
-                "campaign"
-            )
-        return self._file[key]
-
-    def array(self, key: str) -> np.ndarray:
-        return self.dataset(key)[()]
-
-    def floats(self, key: str) -> np.ndarray:
-        return np.asarray(self.array(key), dtype=np.float64)
-
-    def strings(self, key: str) -> tuple[str, ...]:
-        return tuple(str(value) for value in self.dataset(key).asstr()[()])
-
-    def text(self, key: str) -> str:
-        return str(self.dataset(key).asstr()[()])
+def _floats(read: Reader, key: str) -> np.ndarray:
+    return np.asarray(read.array(key), dtype=np.float64)
 
 
-def _read_summary(file: h5py.File, path: Path) -> CampaignSummary:
-    read = _Reader(file, path)
+def _json(read: Reader, key: str) -> Any:
+    try:
+        return json.loads(read.text(key))
+    except json.JSONDecodeError as error:
+        raise read.damaged(key, error) from error
 
+
+def _read_summary(read: Reader) -> CampaignSummary:
     scalar = read.array
 
     def spacecraft_summary(prefix: str) -> SpacecraftSummary:
@@ -1086,22 +1207,22 @@ def _read_summary(file: h5py.File, path: Path) -> CampaignSummary:
             consistency[field] = (float(value[0]), float(value[1]))
         else:
             consistency[field] = {"int64": int, "bool": bool}.get(dtype, float)(value)
-    spacecraft = {
-        _text(group.attrs["name"]): spacecraft_summary(f"summary/spacecraft/{key}/")
-        for key, group in read.dataset("summary/spacecraft").items()
-    }
-    bias_error_rms = {
-        _text(dataset.attrs["name"]): float(dataset[()])
-        for dataset in read.dataset("summary/bias_error_rms").values()
-    }
+    spacecraft = {}
+    for key in read.members("summary/spacecraft"):
+        prefix = f"summary/spacecraft/{key}"
+        spacecraft[text(read.attribute(prefix, "name"))] = spacecraft_summary(prefix + "/")
+    bias_error_rms = {}
+    for key in read.members("summary/bias_error_rms"):
+        item = f"summary/bias_error_rms/{key}"
+        bias_error_rms[text(read.attribute(item, "name"))] = float(scalar(item))
     efficiency = {}
-    if "summary/filter_efficiency" in file:  # absent from files written before the CRLB
-        for key, group in file["summary/filter_efficiency"].items():
-            prefix = f"summary/filter_efficiency/{key}/"
-            efficiency[_text(group.attrs["name"])] = FilterEfficiency(
-                **{field: float(scalar(prefix + field)) for field in FILTER_EFFICIENCY_FIELDS}
+    if read.has("summary/filter_efficiency"):  # absent from files written before the CRLB
+        for key in read.members("summary/filter_efficiency"):
+            prefix = f"summary/filter_efficiency/{key}"
+            efficiency[text(read.attribute(prefix, "name"))] = FilterEfficiency(
+                **{field: float(scalar(f"{prefix}/{field}")) for field in FILTER_EFFICIENCY_FIELDS}
             )
-    crlb_prior = read.text("summary/crlb_prior") if "summary/crlb_prior" in file else ""
+    crlb_prior = read.text("summary/crlb_prior") if read.has("summary/crlb_prior") else ""
     return CampaignSummary(
         after_day=float(scalar("summary/after_day")),
         spacecraft=spacecraft,
@@ -1112,8 +1233,3 @@ def _read_summary(file: h5py.File, path: Path) -> CampaignSummary:
         filter_efficiency=efficiency,
         crlb_prior=crlb_prior,
     )
-
-
-def _text(value: Any) -> str:
-    """Return an HDF5 string attribute as str (h5py may give bytes for fixed-length text)."""
-    return value.decode() if isinstance(value, bytes) else str(value)

@@ -20,13 +20,16 @@ Layout
 Resume
 ------
 Each finished case is written at once, by :func:`~liaison_cli.results.hdf5.write_campaign`
-(atomic: temporary name, then rename), to its own part file ``<output>.parts/<fingerprint>.h5``.
-:func:`finished_cases` finds the cases already done, in part files and in an existing output;
-:func:`write_sweep` copies them (HDF5 object copy: the stored bytes, unchanged) into a temporary
-file renamed to the output when complete; :func:`remove_parts` then deletes the part files. A
-sweep killed at any moment leaves the output as it was and a part file for every case that
-finished, so running it again computes only the other cases, and the final file holds the same
-numbers as a sweep never interrupted (only ``created`` and ``run/elapsed_s`` differ).
+(atomic: locked temporary name, then rename), to its own part file
+``<output>.parts/<fingerprint>.h5``. :func:`finished_cases` finds the cases already done, in
+part files and in an existing output; :func:`write_sweep` copies them (HDF5 object copy: the
+stored bytes, unchanged) into a temporary file renamed to the output when complete;
+:func:`remove_parts` then deletes the part files and the temporaries killed writers left
+(``results.atomic``: only those no live process holds). A sweep killed at any moment leaves the
+output as it was and a part file for every case that finished, so running it again computes
+only the other cases, and the final file holds the same numbers as a sweep never interrupted
+(only ``created`` and ``run/elapsed_s`` differ). :func:`check_sweep_output` refuses, before any
+work, an output that holds another sweep (another ``sweep_name``) or is not a sweep file.
 """
 
 from __future__ import annotations
@@ -43,9 +46,11 @@ import h5py
 import numpy as np
 
 from liaison_cli.campaign.result import CampaignResult
-from liaison_cli.errors import LiaisonError
+from liaison_cli.errors import OutputPathError, ResultsFileError
+from liaison_cli.results.atomic import HDF5_LOCKING, atomic_output, remove_stale_in
 from liaison_cli.results.hdf5 import write_campaign
 from liaison_cli.results.layout import FORMAT_NAME, escape_name
+from liaison_cli.results.reading import Reader, file_format, guarded, open_file, text
 
 #: Root attribute ``format`` of a sweep file, and its ``format_version``.
 SWEEP_FORMAT_NAME = "liaison_sweep"
@@ -211,14 +216,47 @@ def store_case(result: CampaignResult, extra: Mapping[str, Any], *, output: str)
 
 def is_sweep_file(path: str | os.PathLike) -> bool:
     """Return True if ``path`` is an HDF5 file with the sweep format's root attribute."""
+    return file_format(path) == SWEEP_FORMAT_NAME
+
+
+def check_sweep_output(path: str | os.PathLike, *, sweep_name: str, force: bool = False) -> Path:
+    """Check, before a sweep runs, that its results may go to ``path``; return ``path``.
+
+    A missing file is fine, and so is a sweep file of the same sweep (``sweep_name``): it is
+    resumed. A sweep file of another sweep would be merged with this one (cases of the same
+    name kept side by side, the others dropped), and any other file replaced: both are refused
+    unless ``force``.
+
+    Raises
+    ------
+    ResultsFileError
+        When ``path`` is a sweep file of another sweep, or cannot be read.
+    OutputPathError
+        When ``path`` exists and is not a liaison sweep file.
+    """
     path = Path(path)
-    if not path.is_file():
-        return False
-    try:
-        with h5py.File(path, "r") as file:
-            return _text(file.attrs.get("format", "")) == SWEEP_FORMAT_NAME
-    except OSError:
-        return False
+    if force or not path.exists():
+        return path
+    found = file_format(path)
+    if found != SWEEP_FORMAT_NAME:
+        what = {
+            None: "not an HDF5 file",
+            "": "an HDF5 file, but not liaison's",
+            FORMAT_NAME: "a liaison results file of one campaign ('liaison run')",
+        }.get(found, f"an HDF5 file of format {found!r}")
+        raise OutputPathError(
+            f"{path} exists and is {what}, not a sweep results file; give another --output, "
+            "or delete it"
+        )
+    with open_file(path, what="sweep file", writer="'liaison sweep'") as file, guarded(path):
+        read = Reader(file, path, required_by=_REQUIRED_BY)
+        stored = text(read.attribute("", "sweep_name"))
+    if stored != sweep_name:
+        raise ResultsFileError(
+            f"{path} holds the results of sweep {stored!r}, not of sweep {sweep_name!r}; "
+            "running this sweep into it would mix the two: give another --output, or delete it"
+        )
+    return path
 
 
 def finished_cases(
@@ -232,26 +270,33 @@ def finished_cases(
         The sweep's results file (it need not exist).
     fingerprints : Mapping[str, str]
         Case name -> fingerprint of the cases wanted; a stored case counts only if its
-        fingerprint matches (same scenario, seed and runs).
+        fingerprint matches (same scenario, seed and runs). A part file that cannot be read
+        does not count (the case is computed again and the part rewritten).
+
+    Raises
+    ------
+    ResultsFileError
+        When ``output`` is a sweep file that cannot be read.
     """
     output = Path(output)
     found: dict[str, CaseSource] = {}
     for name, fingerprint in fingerprints.items():
         part = part_path(output, fingerprint)
-        if _is_results_file(part):
+        if file_format(part) == FORMAT_NAME:
             found[name] = CaseSource(part)
     if is_sweep_file(output):
-        with h5py.File(output, "r") as file:
-            for name, fingerprint in fingerprints.items():
-                group = case_group(name)
-                if name in found or group not in file:
-                    continue
-                attrs = file[group].attrs
-                if (
-                    _text(attrs.get("status", "")) == STATUS_OK
-                    and _text(attrs.get("fingerprint", "")) == fingerprint
-                ):
-                    found[name] = CaseSource(output, group)
+        with open_file(output, what="sweep file", writer="'liaison sweep'") as file:
+            with guarded(output):
+                read = Reader(file, output, required_by=_REQUIRED_BY)
+                for name, fingerprint in fingerprints.items():
+                    group = case_group(name)
+                    if name in found or not read.has(group):
+                        continue
+                    if (
+                        text(read.attribute(group, "status", "")) == STATUS_OK
+                        and text(read.attribute(group, "fingerprint", "")) == fingerprint
+                    ):
+                        found[name] = CaseSource(output, group)
     return found
 
 
@@ -303,34 +348,30 @@ def write_sweep(
         "n_cases": len(cases),
         "n_failed": sum(not record.ok for record, _ in cases),
     }
-    temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
-        with h5py.File(temporary, "w", track_order=True) as file:
-            for key, value in root_attrs.items():
-                file.attrs[key] = value
-            texts = {"sweep/text": sweep_text, "sweep/base_text": base_text}
-            texts["sweep/case_names"] = names
-            for key, value in texts.items():
-                data = value if isinstance(value, str) else np.asarray(value, dtype=object)
-                dataset = file.create_dataset(key, data=data, dtype=h5py.string_dtype())
-                dataset.attrs["units"] = "1"
-                dataset.attrs["axes"] = "scalar" if isinstance(value, str) else "case"
-                dataset.attrs["description"] = _TEXT_DATASETS[key]
-            cases_group = file.create_group(CASES_GROUP, track_order=True)
-            for record, source in cases:
-                escaped = escape_name(record.name)
-                if source is None:
-                    group = cases_group.create_group(escaped, track_order=True)
-                else:
-                    _copy_campaign(source, cases_group, escaped)
-                    group = cases_group[escaped]
-                for key, value in _record_attrs(record).items():
-                    group.attrs[key] = value
-        _fsync(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
+    with (
+        atomic_output(path) as temporary,
+        h5py.File(temporary, "w", track_order=True, locking=HDF5_LOCKING) as file,
+    ):
+        for key, value in root_attrs.items():
+            file.attrs[key] = value
+        texts = {"sweep/text": sweep_text, "sweep/base_text": base_text}
+        texts["sweep/case_names"] = names
+        for key, value in texts.items():
+            data = value if isinstance(value, str) else np.asarray(value, dtype=object)
+            dataset = file.create_dataset(key, data=data, dtype=h5py.string_dtype())
+            dataset.attrs["units"] = "1"
+            dataset.attrs["axes"] = "scalar" if isinstance(value, str) else "case"
+            dataset.attrs["description"] = _TEXT_DATASETS[key]
+        cases_group = file.create_group(CASES_GROUP, track_order=True)
+        for record, source in cases:
+            escaped = escape_name(record.name)
+            if source is None:
+                group = cases_group.create_group(escaped, track_order=True)
+            else:
+                _copy_campaign(source, cases_group, escaped)
+                group = cases_group[escaped]
+            for key, value in _record_attrs(record).items():
+                group.attrs[key] = value
     return path
 
 
@@ -339,64 +380,78 @@ def read_sweep(path: str | os.PathLike) -> StoredSweep:
 
     Raises
     ------
-    LiaisonError
-        When ``path`` is not a sweep file or is of a newer sweep format.
+    ResultsFileError
+        When ``path`` is missing, not a sweep file, of a newer sweep format, or cannot be read
+        (the message names the object).
     """
     path = Path(path)
-    if not is_sweep_file(path):
-        raise LiaisonError(
-            f"{path} is not a liaison sweep file (root attribute format={SWEEP_FORMAT_NAME!r}); "
-            "give a file written by 'liaison sweep'"
-        )
-    with h5py.File(path, "r") as file:
-        attrs = file.attrs
-        version = int(attrs["format_version"])
+    with open_file(path, what="sweep file", writer="'liaison sweep'") as file, guarded(path):
+        read = Reader(file, path, required_by=_REQUIRED_BY)
+        found = text(read.attribute("", "format", ""))
+        if found != SWEEP_FORMAT_NAME:
+            raise ResultsFileError(
+                f"{path} is not a liaison sweep file (root attribute format={found!r}, expected "
+                f"{SWEEP_FORMAT_NAME!r}); give a file written by 'liaison sweep'"
+            )
+        version = int(read.attribute("", "format_version"))
         if version > SWEEP_FORMAT_VERSION:
-            raise LiaisonError(
+            raise ResultsFileError(
                 f"{path} has sweep format version {version}, this liaison reads up to "
                 f"{SWEEP_FORMAT_VERSION}; upgrade liaison to read it"
             )
         records = []
-        for name in file["sweep/case_names"].asstr()[()]:
-            a = file[case_group(str(name))].attrs
+        for name in read.strings("sweep/case_names"):
+            group = case_group(name)
+            if not read.has(group):
+                raise read.missing(group, "group")
+
+            def attribute(key: str, default: Any = ..., group: str = group) -> Any:
+                return read.attribute(group, key, default)
+
+            try:
+                overrides = json.loads(text(attribute("overrides")))
+            except json.JSONDecodeError as error:
+                raise read.damaged(f"{group}@overrides", error, "attribute") from error
             records.append(
                 SweepCaseRecord(
-                    name=_text(a["name"]),
-                    index=int(a["index"]),
-                    status=_text(a["status"]),
-                    fingerprint=_text(a["fingerprint"]),
-                    seed=int(a["seed"]),
-                    n_runs=int(a["n_runs"]),
-                    overrides=json.loads(_text(a["overrides"])),
-                    error=_text(a.get("error", "")),
-                    traceback=_text(a.get("traceback", "")),
+                    name=text(attribute("name")),
+                    index=int(attribute("index")),
+                    status=text(attribute("status")),
+                    fingerprint=text(attribute("fingerprint")),
+                    seed=int(attribute("seed")),
+                    n_runs=int(attribute("n_runs")),
+                    overrides=overrides,
+                    error=text(attribute("error", "")),
+                    traceback=text(attribute("traceback", "")),
                 )
             )
         return StoredSweep(
             path=path,
-            name=_text(attrs["sweep_name"]),
-            text=str(file["sweep/text"].asstr()[()]),
-            base_text=str(file["sweep/base_text"].asstr()[()]),
-            seed=int(attrs["sweep_seed"]),
-            seeds=_text(attrs["seeds"]),
-            mode=_text(attrs["mode"]),
-            software_version=_text(attrs["software_version"]),
-            created_utc=_text(attrs["created"]),
+            name=text(read.attribute("", "sweep_name")),
+            text=read.text("sweep/text"),
+            base_text=read.text("sweep/base_text"),
+            seed=int(read.attribute("", "sweep_seed")),
+            seeds=text(read.attribute("", "seeds")),
+            mode=text(read.attribute("", "mode")),
+            software_version=text(read.attribute("", "software_version")),
+            created_utc=text(read.attribute("", "created")),
             cases=tuple(records),
         )
 
 
 def remove_parts(output: str | os.PathLike, fingerprints: Sequence[str]) -> None:
     """Delete the part files of the cases with ``fingerprints`` (now in the output) and the
-    temporaries a killed writer left, then the parts directory if nothing else is in it."""
+    temporaries killed writers left, then the parts directory if nothing else is in it.
+
+    A temporary a live process is writing (another sweep into the same output) is kept, and
+    so are the part files of other cases: a later sweep may resume from them.
+    """
     directory = parts_directory(output)
     if not directory.is_dir():
         return
     for fingerprint in fingerprints:
         part_path(output, fingerprint).unlink(missing_ok=True)
-    for item in directory.iterdir():
-        if item.is_file() and ".h5.tmp-" in item.name:
-            item.unlink()
+    remove_stale_in(directory)
     try:
         directory.rmdir()
     except OSError:
@@ -422,36 +477,27 @@ def _record_attrs(record: SweepCaseRecord) -> dict[str, Any]:
 
 def _copy_campaign(source: CaseSource, destination: h5py.Group, name: str) -> None:
     """Copy a stored campaign (a file's root or a group, with its attributes) into a group."""
-    with h5py.File(source.path, "r") as file:
-        node = file["/"] if source.group is None else file[source.group]
-        if _text(node.attrs.get("format", "")) != FORMAT_NAME:
-            raise LiaisonError(
-                f"{source.path}{'' if source.group is None else ':' + source.group} is not a "
-                "liaison campaign; delete it and rerun the sweep"
+    where = f"{source.path}{'' if source.group is None else ':' + source.group}"
+    if not source.path.is_file():
+        raise ResultsFileError(
+            f"the finished case {where} has vanished (another 'liaison sweep' into the same "
+            "output merged and removed it?); run the sweep again, it recomputes the case"
+        )
+    with open_file(source.path) as file, guarded(source.path):
+        read = Reader(file, source.path, required_by=_REQUIRED_BY)
+        node = read.node(source.group or "")
+        if text(read.attribute(source.group or "", "format", "")) != FORMAT_NAME:
+            raise ResultsFileError(
+                f"{where} is not a liaison campaign; delete it and rerun the sweep"
             )
-        file.copy(node, destination, name=name)
+        try:
+            file.copy(node, destination, name=name)
+        except (OSError, RuntimeError, KeyError) as error:
+            raise read.damaged(source.group or "", error, "campaign") from error
 
 
-def _is_results_file(path: Path) -> bool:
-    if not path.is_file():
-        return False
-    try:
-        with h5py.File(path, "r") as file:
-            return _text(file.attrs.get("format", "")) == FORMAT_NAME
-    except OSError:  # not HDF5, or truncated
-        return False
-
-
-def _fsync(path: Path) -> None:
-    descriptor = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(descriptor)
-    finally:
-        os.close(descriptor)
-
-
-def _text(value: Any) -> str:
-    return value.decode() if isinstance(value, bytes) else str(value)
+#: What a sweep file's missing object is required by, for the messages.
+_REQUIRED_BY = f"sweep format version {SWEEP_FORMAT_VERSION}"
 
 
 __all__ = [
@@ -464,6 +510,7 @@ __all__ = [
     "StoredSweep",
     "SweepCaseRecord",
     "case_group",
+    "check_sweep_output",
     "finished_cases",
     "is_sweep_file",
     "part_path",

@@ -28,7 +28,7 @@ from liaison_cli.campaign.result import (
     ConsistencySummary,
     SpacecraftSummary,
 )
-from liaison_cli.errors import LiaisonError
+from liaison_cli.errors import ResultsFileError
 from liaison_cli.results import hdf5
 from liaison_cli.results.hdf5 import (
     read_campaign,
@@ -447,23 +447,23 @@ def test_bad_input_fails_before_any_file_is_created(tmp_path):
 
 def test_reader_refuses_foreign_and_newer_files(tmp_path):
     (tmp_path / "notes.txt").write_text("not hdf5")
-    with pytest.raises(LiaisonError, match="is not an HDF5 file"):
+    with pytest.raises(ResultsFileError, match="is not an HDF5 file"):
         read_campaign(tmp_path / "notes.txt")
-    with pytest.raises(LiaisonError, match="does not exist"):
+    with pytest.raises(ResultsFileError, match="does not exist"):
         read_summary(tmp_path / "missing.h5")
     with h5py.File(tmp_path / "other.h5", "w") as f:
         f["x"] = 1.0
-    with pytest.raises(LiaisonError, match="not a liaison results file"):
+    with pytest.raises(ResultsFileError, match="not a liaison results file"):
         read_campaign(tmp_path / "other.h5")
     path = _write(tmp_path / "r.h5", _synthetic_result())
     with h5py.File(path, "a") as f:
         f.attrs["format_version"] = FORMAT_VERSION + 1
-    with pytest.raises(LiaisonError, match="upgrade liaison"):
+    with pytest.raises(ResultsFileError, match="upgrade liaison"):
         read_campaign(path)
     path = _write(tmp_path / "r.h5", _synthetic_result())
     with h5py.File(path, "a") as f:
         del f["estimation/sigmas"]
-    with pytest.raises(LiaisonError, match="lacks dataset 'estimation/sigmas'"):
+    with pytest.raises(ResultsFileError, match="lacks dataset 'estimation/sigmas'"):
         read_campaign(path)
 
 
