@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -14,9 +15,35 @@ from rich.table import Table
 
 from liaison_cli.errors import InputError, LiaisonError, ScenarioError
 
+
+def _hide_flag_metavars() -> None:
+    """Show no value placeholder for flags in --help. typer 0.2x renders ``--json`` as
+    ``--json <bool>``, as if the flag took a value (issue 10); earlier typers showed none."""
+    from typer import core
+
+    option = getattr(core, "TyperOption", None)
+    original = getattr(option, "display_type_rich", None)
+    if original is None or getattr(original, "_liaison_flags_bare", False):
+        return
+
+    def display_type_rich(self: Any, ctx: Any) -> str | None:
+        if getattr(self, "is_flag", False) and self.metavar is None:
+            return None
+        return original(self, ctx)
+
+    display_type_rich._liaison_flags_bare = True  # type: ignore[attr-defined]
+    option.display_type_rich = display_type_rich
+
+
+_hide_flag_metavars()
+
 console = Console(highlight=False)
 error_console = Console(stderr=True, highlight=False)
 
+
+#: Click's base of usage errors (typer vendors click from 0.2x on, and re-exports only some of
+#: its exceptions): BadParameter derives from it in every version.
+CLICK_EXCEPTION = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 #: Exit codes (``liaison --help`` lists them): success; the command ran but not everything
 #: succeeded (runs diverged, sweep cases failed, a computation failed); bad input (scenario,
@@ -25,9 +52,26 @@ error_console = Console(stderr=True, highlight=False)
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_BUG, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
+def report_bug() -> None:
+    """Print the exception being handled with its traceback, and how to report it: an error
+    that is not a LiaisonError is a bug in liaison, never the user's input."""
+    import traceback
+
+    from liaison_cli import __version__
+
+    traceback.print_exc()
+    print(
+        f"internal error in liaison {__version__} (a bug, not a problem with your input): "
+        "please report it to the liaison developers with the command, the scenario file and "
+        "the traceback above.",
+        file=sys.stderr,
+    )
+
+
 @contextlib.contextmanager
 def reporting_errors() -> Iterator[None]:
-    """Turn LiaisonErrors into red lines and exit codes (2 for bad input, 1 otherwise)."""
+    """Turn LiaisonErrors into red lines and exit codes (2 for bad input, 1 otherwise); any
+    other exception is a bug (report_bug, exit 3)."""
     try:
         yield
     except ScenarioError as exc:
@@ -43,6 +87,11 @@ def reporting_errors() -> Iterator[None]:
     except LiaisonError as exc:
         error_console.print(f"error: {exc}", style="red", markup=False, soft_wrap=True)
         raise typer.Exit(code=EXIT_INPUT if isinstance(exc, InputError) else EXIT_FAILED) from None
+    except (typer.Exit, typer.Abort, CLICK_EXCEPTION):
+        raise  # typer's own control flow (Exit is a RuntimeError)
+    except Exception:
+        report_bug()
+        raise typer.Exit(code=EXIT_BUG) from None
 
 
 def print_json(data: Any) -> None:
@@ -67,20 +116,82 @@ def print_note(text: str) -> None:
     console.print(text, markup=False)
 
 
+def print_error(text: str) -> None:
+    """One ``error:`` line on stderr (a result that is not a success, e.g. diverged runs)."""
+    error_console.print(f"error: {text}", style="red", markup=False, soft_wrap=True)
+
+
+def print_warning(text: str) -> None:
+    """One ``warning:`` line on stderr (the results are written, but look at them)."""
+    error_console.print(f"warning: {text}", style="yellow", markup=False, soft_wrap=True)
+
+
+#: Off a terminal, a long stage reports its progress at most this often, s.
+_LOG_EVERY_S = 10.0
+
+
+def _log(text: str) -> None:
+    """One progress line on stderr, off a terminal (CI logs, pipes)."""
+    error_console.print(f"[liaison] {text}", markup=False, highlight=False, soft_wrap=True)
+
+
+@contextlib.contextmanager
+def stage(description: str) -> Iterator[None]:
+    """Report a stage of work without a count (compiling, writing, drawing) on stderr: a
+    transient spinner on a terminal, else one line when it starts."""
+    if error_console.is_terminal:
+        with error_console.status(description, spinner="dots"):
+            yield
+        return
+    _log(f"{description} ...")
+    yield
+
+
 @contextlib.contextmanager
 def progress_bar(description: str, total: int, *, unit: str = "runs") -> Iterator[Any]:
-    """Yield a ``callback(done, total)`` that drives a rich progress bar on stderr.
+    """Yield a ``callback(done, total)`` that reports progress on stderr.
 
-    The bar is transient and hidden when stderr is not a terminal (CI, pipes, ``--json``).
+    A transient rich progress bar on a terminal; otherwise (CI, pipes) one line when the stage
+    starts, a line at most every 10 s while it runs, and one when it ends, with the elapsed time.
     """
-    progress = _progress(unit)
-    with progress:
-        task = progress.add_task(description, total=total)
+    if error_console.is_terminal:
+        progress = _progress(unit)
+        with progress:
+            task = progress.add_task(description, total=total)
 
-        def callback(done: int, total_: int) -> None:
-            progress.update(task, completed=done, total=total_)
+            def callback(done: int, total_: int) -> None:
+                progress.update(task, completed=done, total=total_)
 
-        yield callback
+            yield callback
+        return
+    start = time.perf_counter()
+    last = [start]
+    state = {"done": 0, "total": total}
+    _log(f"{description}: {total} {unit} ...")
+
+    def log_callback(done: int, total_: int) -> None:
+        state.update(done=done, total=total_)
+        now = time.perf_counter()
+        if now - last[0] >= _LOG_EVERY_S and done < total_:
+            last[0] = now
+            _log(f"{description}: {done}/{total_} {unit}, {now - start:.0f} s")
+
+    yield log_callback
+    elapsed = time.perf_counter() - start
+    _log(f"{description}: {state['done']}/{state['total']} {unit} in {elapsed:.1f} s")
+
+
+def announce_compilation() -> None:
+    """Say so before the first run of an installation compiles the numba kernels (a minute of
+    silence otherwise; docs/design/numba.md)."""
+    from liaison_cli.cli.kernels import kernels_need_compiling
+
+    if kernels_need_compiling():
+        message = "compiling the numba kernels (once per installation, about a minute)"
+        if error_console.is_terminal:
+            error_console.print(message, style="dim", markup=False)
+        else:
+            _log(message)
 
 
 class SweepProgress:
@@ -112,12 +223,36 @@ class SweepProgress:
         self._progress.advance(self._overall)
 
 
-@contextlib.contextmanager
-def sweep_progress(total_cases: int, runs: dict[str, int]) -> Iterator[SweepProgress]:
-    """Yield a :class:`SweepProgress` over ``total_cases`` cases (``runs``: case -> runs).
+class SweepLog:
+    """The callbacks of :class:`SweepProgress` off a terminal: one line when a case starts and
+    one when it ends, with the count of cases ended (CI logs)."""
 
-    On stderr, transient, and hidden when stderr is not a terminal (CI, pipes, ``--json``).
-    """
+    def __init__(self, total_cases: int):
+        self._total = total_cases
+        self._ended = 0
+        self._started: dict[str, float] = {}
+
+    def start(self, name: str) -> None:
+        self._started[name] = time.perf_counter()
+        _log(f"case {name!r} started")
+
+    def runs(self, name: str, done: int, total: int) -> None:
+        """Runs are not logged one by one off a terminal."""
+
+    def finish(self, name: str) -> None:
+        self._ended += 1
+        elapsed = time.perf_counter() - self._started.pop(name, time.perf_counter())
+        _log(f"case {name!r} ended after {elapsed:.1f} s ({self._ended}/{self._total} cases)")
+
+
+@contextlib.contextmanager
+def sweep_progress(total_cases: int, runs: dict[str, int]) -> Iterator[SweepProgress | SweepLog]:
+    """Yield a :class:`SweepProgress` over ``total_cases`` cases (``runs``: case -> runs) on
+    a terminal (stderr, transient), else a :class:`SweepLog` of one line per case event."""
+    if not error_console.is_terminal:
+        _log(f"sweep: {total_cases} case(s) to run")
+        yield SweepLog(total_cases)
+        return
     progress = _progress("{task.fields[unit]}")
     with progress:
         yield SweepProgress(progress, total_cases, runs)

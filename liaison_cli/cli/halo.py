@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from liaison_cli.cli import app, console
+from liaison_cli.cli.units import finite, parse_length_m
 from liaison_cli.constants import SECONDS_PER_DAY
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.halo import HaloOrbit, design_halo
@@ -40,11 +41,13 @@ def halo(
     jacobi: Annotated[
         float | None, typer.Option("--jacobi", help="Target Jacobi constant (nondimensional).")
     ] = None,
-    z_amplitude_m: Annotated[
-        float | None,
+    z_amplitude: Annotated[
+        str | None,
         typer.Option(
-            "--z-amplitude-m",
-            help="Target out-of-plane amplitude, m: the largest |z| over the orbit.",
+            "--z-amplitude",
+            help="Target out-of-plane amplitude, the largest |z| over the orbit, with its unit "
+            "(58000km, 5.8e7m).",
+            show_default=False,
         ),
     ] = None,
     json_output: Annotated[
@@ -53,15 +56,15 @@ def halo(
 ) -> None:
     """Design a periodic halo orbit by differential correction and continuation.
 
-    Give exactly one target: --jacobi or --z-amplitude-m.
+    Give exactly one target: --jacobi or --z-amplitude.
     The state is the perpendicular xz-plane crossing where |z| is largest (rotating frame).
     """
-    if (jacobi is None) == (z_amplitude_m is None):
-        raise typer.BadParameter("give exactly one of --jacobi or --z-amplitude-m")
-    if z_amplitude_m is not None and not z_amplitude_m > 0.0:
-        raise typer.BadParameter(
-            f"expected a positive amplitude in m, got {z_amplitude_m}", param_hint="--z-amplitude-m"
-        )
+    if (jacobi is None) == (z_amplitude is None):
+        raise typer.BadParameter("give exactly one of --jacobi or --z-amplitude")
+    jacobi = finite(jacobi, "--jacobi", "a Jacobi constant")
+    z_amplitude_m = parse_length_m(
+        z_amplitude, "--z-amplitude", what="amplitude", examples="58000km or 5.8e7m"
+    )
     system = CrtbpSystem.earth_moon()
     with console.reporting_errors():
         orbit = design_halo(

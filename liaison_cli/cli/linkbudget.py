@@ -3,13 +3,13 @@ occultation gaps over a scenario."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from liaison_cli.cli import app, console
+from liaison_cli.cli.units import parse_length_m
 from liaison_cli.constants import SECONDS_PER_DAY
 from liaison_cli.scenario import (
     assemble,
@@ -19,8 +19,6 @@ from liaison_cli.scenario import (
     survey_record,
 )
 
-_DISTANCE_TEXT = re.compile(r"\s*((?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*(km|m)\s*")
-_METRES_PER_UNIT = {"m": 1.0, "km": 1e3}
 _RULES = {
     "rss": "RSS, sqrt(u^2 + d^2)",
     "rms": "RMS, sqrt((u^2 + d^2) / 2)",
@@ -43,28 +41,12 @@ _BUDGET_ROWS = (
 )
 
 
-def _parse_distance_m(text: str | None) -> float | None:
-    """Return ``--distance`` in metres: a positive number with the unit m or km."""
-    if text is None:
-        return None
-    match = _DISTANCE_TEXT.fullmatch(text)
-    value = float(match.group(1)) * _METRES_PER_UNIT[match.group(2)] if match else 0.0
-    if not value > 0.0 or value == float("inf"):
-        raise typer.BadParameter(
-            f"expected a positive distance with its unit, m or km (e.g. 89000km or 8.9e7m); "
-            f"got {text!r}",
-            param_hint="--distance",
-        )
-    return value
-
-
 @app.command()
 def linkbudget(
     scenario_path: Annotated[
         Path | None,
         typer.Argument(
             help="Scenario YAML file. Without it, the built-in paper baseline is used.",
-            dir_okay=False,
             show_default=False,
         ),
     ] = None,
@@ -83,7 +65,7 @@ def linkbudget(
 ) -> None:
     """Show each crosslink's uplink and downlink budget, its range and range-rate sigmas, the
     inter-satellite distance range and the line-of-sight occultation gaps over the scenario."""
-    distance_m = _parse_distance_m(distance)
+    distance_m = parse_length_m(distance, "--distance")
     with console.reporting_errors():
         scenario = load_scenario(scenario_path) if scenario_path else load_default_scenario()
         simulation = assemble(scenario)

@@ -5,7 +5,6 @@ recommended tracking windows for a daily budget."""
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -16,32 +15,11 @@ from liaison_cli.analysis.observability import Normalisation
 from liaison_cli.campaign.monte_carlo import CrlbPrior
 from liaison_cli.campaign.observability import ObservabilityStudy, study_observability
 from liaison_cli.cli import app, console
+from liaison_cli.cli.units import parse_duration_s
 from liaison_cli.constants import SECONDS_PER_DAY
-from liaison_cli.results import write_observability
+from liaison_cli.results import check_observability_output, check_output_file, write_observability
 from liaison_cli.scenario import load_default_scenario, load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign, campaign_parameters
-
-_NUMBER = r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
-_DURATION_TEXT = re.compile(rf"\s*({_NUMBER})\s*(s|min|h|d)\s*")
-_SECONDS_PER_UNIT = {"s": 1.0, "min": 60.0, "h": 3600.0, "d": SECONDS_PER_DAY}
-
-
-def _parse_duration_s(text: str | None, option: str, *, allow_none: bool = False) -> Any:
-    """Return a duration option in seconds: a positive number with the unit s, min, h or d."""
-    if text is None:
-        return None
-    if allow_none and text.strip().lower() == "none":
-        return "none"
-    match = _DURATION_TEXT.fullmatch(text)
-    value = float(match.group(1)) * _SECONDS_PER_UNIT[match.group(2)] if match else 0.0
-    if not value > 0.0 or math.isinf(value):
-        extra = ", or 'none'" if allow_none else ""
-        raise typer.BadParameter(
-            f"expected a positive duration with its unit, s, min, h or d (e.g. 1d, 4h, 90min)"
-            f"{extra}; got {text!r}",
-            param_hint=option,
-        )
-    return value
 
 
 @app.command()
@@ -50,8 +28,6 @@ def observability(
         Path | None,
         typer.Argument(
             help="Scenario YAML file (default: the built-in paper baseline).",
-            exists=True,
-            dir_okay=False,
             show_default=False,
         ),
     ] = None,
@@ -87,19 +63,30 @@ def observability(
         typer.Option(
             "--output",
             "-o",
-            dir_okay=False,
             help="Results file to write the observability/ group to; a file from 'liaison run' "
             "keeps its campaign (default: <scenario name>_observability.h5).",
             show_default=False,
         ),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Write into an --output results file of another scenario (or replace a file "
+            "that is not a results file); refused by default.",
+        ),
+    ] = False,
     json_output: Annotated[bool, typer.Option("--json", help="Print the results as JSON.")] = False,
 ) -> None:
     """Show which states the crosslink observes well and which hardly at all (Gramian SVD,
     condition number, unobservability index, ranking), how that changes over time, the
-    posterior Cramér-Rao bound, and the best tracking windows for a daily budget."""
-    window_s = _parse_duration_s(window, "--window")
-    budget = _parse_duration_s(tracking_budget, "--tracking-budget", allow_none=True)
+    posterior Cramér-Rao bound, and the best tracking windows for a daily budget.
+
+    The study goes to the observability/ group of --output; a results file of the same
+    scenario keeps its campaign, and one of another scenario is refused unless --force.
+    """
+    window_s = parse_duration_s(window, "--window")
+    budget = parse_duration_s(tracking_budget, "--tracking-budget", allow_none=True)
     if isinstance(budget, float) and budget > SECONDS_PER_DAY:
         raise typer.BadParameter(
             f"expected at most 1d of tracking per day; got {tracking_budget!r}",
@@ -110,32 +97,46 @@ def observability(
             load_default_scenario() if scenario_path is None else load_scenario(scenario_path)
         )
         settings = scenario.observability
-        window_s = settings.window_s if window_s is None else window_s
+        if window_s is None:  # the scenario's (1 day by default), at most the whole arc
+            window_s = settings.window_s
+            if "observability.window_s" not in scenario.lines:
+                window_s = min(window_s, scenario.duration_s)
         if window_s > scenario.duration_s:
             raise typer.BadParameter(
                 f"expected a window no longer than the scenario ({scenario.duration_s:g} s); "
-                f"got {window!r}",
+                f"got {window or f'{window_s:g} s'}",
                 param_hint="--window",
             )
         setup, _ = assemble_campaign(scenario)
-        study = study_observability(
-            setup,
-            normalisation=normalisation or Normalisation(settings.normalisation),
-            window_s=window_s,
-            window_step_s=settings.window_step_s,
-            tracking_budget_s=settings.tracking_budget_s
-            if budget is None
-            else (None if budget == "none" else budget),
-            tracking_step_s=settings.tracking_step_s,
-            crlb_prior=CrlbPrior(settings.crlb_prior),
+        path = check_output_file(output or Path(f"{scenario.name}_observability.h5"), force=force)
+        check_observability_output(
+            path,
+            scenario_name=scenario.name,
+            scenario_text=scenario.source_text,
+            scenario_fingerprint=scenario.fingerprint,
+            force=force,
         )
-        path = output or Path(f"{scenario.name}_observability.h5")
+        console.announce_compilation()
+        with console.stage(f"observability study of '{scenario.name}'"):
+            study = study_observability(
+                setup,
+                normalisation=normalisation or Normalisation(settings.normalisation),
+                window_s=window_s,
+                window_step_s=settings.window_step_s,
+                tracking_budget_s=settings.tracking_budget_s
+                if budget is None
+                else (None if budget == "none" else budget),
+                tracking_step_s=settings.tracking_step_s,
+                crlb_prior=CrlbPrior(settings.crlb_prior),
+            )
         write_observability(
             path,
             study,
             scenario_text=scenario.source_text,
             resolved_parameters=campaign_parameters(scenario, setup),
             software_version=__version__,
+            scenario_fingerprint=scenario.fingerprint,
+            force=force,
         )
     if json_output:
         console.print_json(_json(study, path))

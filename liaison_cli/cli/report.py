@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from liaison_cli.cli import app, console
+from liaison_cli.results import check_output_directory
 
 
 @app.command()
@@ -16,8 +17,6 @@ def report(
         Path,
         typer.Argument(
             help="Results file from 'liaison run' or 'liaison sweep'.",
-            exists=True,
-            dir_okay=False,
             show_default=False,
         ),
     ],
@@ -26,7 +25,6 @@ def report(
         typer.Option(
             "--output",
             "-o",
-            file_okay=False,
             help="Directory of the PNGs and report.md (default: <results stem>_report/).",
         ),
     ] = None,
@@ -39,7 +37,10 @@ def report(
     with console.reporting_errors():
         from liaison_cli.report.markdown import write_report  # matplotlib: 0.3 s to import
 
-        written = write_report(results_path, output)
+        directory = output or results_path.with_name(results_path.stem + "_report")
+        check_output_directory(directory)  # before the figures, not after them
+        with console.stage(f"drawing the report of {results_path} into {directory}/"):
+            written = write_report(results_path, output)
     console.print_note(f"report: {written.markdown} ({len(written.figures)} figures)")
     for name, reason in written.skipped:
         console.print_note(f"not drawn: {name}: {reason}")

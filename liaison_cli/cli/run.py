@@ -12,9 +12,14 @@ from liaison_cli import __version__
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
+from liaison_cli.results import check_output_directory, check_output_file
 from liaison_cli.results.hdf5 import CampaignOverview, write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
-from liaison_cli.scenario.assemble import assemble_campaign, campaign_parameters
+from liaison_cli.scenario.assemble import (
+    assemble_campaign,
+    campaign_parameters,
+    check_campaign_memory,
+)
 
 _JSON_KEYS = (
     "position_rms_m",
@@ -34,8 +39,6 @@ def run(
         Path | None,
         typer.Argument(
             help="Scenario YAML file (default: the built-in paper baseline).",
-            exists=True,
-            dir_okay=False,
             show_default=False,
         ),
     ] = None,
@@ -50,43 +53,71 @@ def run(
         typer.Option(
             "--output",
             "-o",
-            dir_okay=False,
             help="HDF5 results file (default: <scenario name>.h5); plots go to <output>_plots/.",
         ),
     ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG figures.")] = True,
     json_output: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """Run a Monte Carlo crosslink-navigation campaign and print the paper-style summary."""
+    """Run a Monte Carlo crosslink-navigation campaign and print the paper-style summary.
+
+    Exits 0 when every run is fine and 1 when some runs diverged (the results are written
+    either way); bad input exits 2 before anything runs.
+    """
     with console.reporting_errors():
         scenario = (
             load_default_scenario() if scenario_path is None else load_scenario(scenario_path)
         )
         setup, store_every_s = assemble_campaign(scenario)
         n_runs = runs or setup.monte_carlo.n_runs
+        check_campaign_memory(scenario, setup, n_runs)
+        # the outputs, before the work: a bad --output fails now, not after the campaign
+        path = check_output_file(output or Path(f"{scenario.name}.h5"))
+        plots_dir = path.with_name(path.stem + "_plots")
+        if plots:
+            check_output_directory(plots_dir)
+        console.announce_compilation()
         with console.progress_bar(f"campaign '{scenario.name}'", n_runs) as progress:
             result = run_campaign(setup, n_runs=runs, seed=seed, on_progress=progress)
-        path = output or Path(f"{scenario.name}.h5")
-        write_campaign(
-            path,
-            result,
-            scenario_text=scenario.source_text,
-            resolved_parameters=campaign_parameters(scenario, setup),
-            software_version=__version__,
-            store_every_s=store_every_s,
-        )
-        from liaison_cli.report.figures import save_figures, standard_figures  # matplotlib: 0.3 s
+        with console.stage(f"writing {path}"):
+            write_campaign(
+                path,
+                result,
+                scenario_text=scenario.source_text,
+                resolved_parameters=campaign_parameters(scenario, setup),
+                software_version=__version__,
+                store_every_s=store_every_s,
+                scenario_fingerprint=scenario.fingerprint,
+            )
+        figures: list[Path] = []
+        if plots:
+            with console.stage(f"drawing figures into {plots_dir}/"):
+                from liaison_cli.report.figures import save_figures, standard_figures  # 0.3 s
 
-        figures = (
-            save_figures(standard_figures(result), path.with_name(path.stem + "_plots"))
-            if plots
-            else []
-        )
+                figures = save_figures(standard_figures(result), plots_dir)
     if json_output:
-        console.print_json(_json_summary(result))
-        return
-    console.print_table(_summary_table(result))
-    _print_footer(result, path, figures)
+        console.print_json(_json_summary(result) | _json_outputs(scenario.name, path, figures))
+    else:
+        console.print_table(_summary_table(result))
+        _print_footer(result, path, figures)
+    diverged = result.summary.diverged_runs
+    if diverged:
+        console.print_error(
+            f"{diverged} of {result.n_runs} runs diverged (status in {path}, "
+            "estimation/status); the statistics are over the others"
+        )
+        raise typer.Exit(code=console.EXIT_FAILED)
+
+
+def _json_outputs(name: str, path: Path, figures: list[Path]) -> dict:
+    """What `liaison run --json` adds to the summary: the scenario and the files written."""
+    return {
+        "scenario": name,
+        "output": {
+            "results": str(path),
+            "figures": str(figures[0].parent) if figures else None,
+        },
+    }
 
 
 def _json_summary(result: CampaignResult | CampaignOverview) -> dict:

@@ -17,7 +17,7 @@ from liaison_cli.campaign.result import SpacecraftSummary
 from liaison_cli.campaign.sweep import CaseOutcome, CaseTask, run_cases
 from liaison_cli.cli import app, console
 from liaison_cli.cli.run import _json_summary  # the same object as `liaison run --json`
-from liaison_cli.errors import LiaisonError
+from liaison_cli.results import check_output_file, check_sweep_output
 from liaison_cli.results.hdf5 import CampaignOverview, read_overview
 from liaison_cli.results.sweep_file import (
     STATUS_FAILED,
@@ -46,8 +46,6 @@ def sweep(
         Path,
         typer.Argument(
             help="Sweep YAML file (scenarios/README.md, 'Sweep files').",
-            exists=True,
-            dir_okay=False,
             show_default=False,
         ),
     ],
@@ -72,9 +70,7 @@ def sweep(
     ] = None,
     output: Annotated[
         Path | None,
-        typer.Option(
-            "--output", "-o", dir_okay=False, help="HDF5 results file (default: <sweep name>.h5)."
-        ),
+        typer.Option("--output", "-o", help="HDF5 results file (default: <sweep name>.h5)."),
     ] = None,
     overwrite: Annotated[
         bool, typer.Option("--overwrite", help="Recompute cases the results file already has.")
@@ -128,7 +124,11 @@ def sweep(
         if list_cases:
             _print_cases(spec, selected, json_output)
             return
-        path = output or Path(f"{spec.name}.h5")
+        # the output, before any case runs: a bad --output fails now, not after the sweep
+        path = check_output_file(output or Path(f"{spec.name}.h5"), replaceable=("sweep",))
+        check_sweep_output(path, sweep_name=spec.name)
+        spec.check_memory([c.name for c in selected], workers or _cpu_count())
+        console.announce_compilation()
         start = time.perf_counter()
         records, sources, counts = _run(spec, selected, path, workers, threads, overwrite)
         stored, dropped = _merge(spec, path, records, sources)
@@ -143,7 +143,7 @@ def sweep(
         for c in selected:
             record = stored.record(c.name)
             cases[c.name] = (
-                _json_summary(results[c.name])
+                {"scenario": results[c.name].scenario_name} | _json_summary(results[c.name])
                 if record.ok
                 else {"status": record.status, "error": record.error, "seed": record.seed}
             )
@@ -162,8 +162,17 @@ def sweep(
             f"{len(failed)} failed; {time.perf_counter() - start:.1f} s on "
             f"{counts['workers']} worker(s) x {counts['threads']} thread(s); results: {path}"
         )
+    diverged = {
+        name: (r.summary.diverged_runs, r.n_runs)
+        for name, r in results.items()
+        if r.summary.diverged_runs
+    }
+    for name, (n, total) in diverged.items():
+        console.print_error(f"case {name!r}: {n} of {total} runs diverged")
     if failed:
-        raise typer.Exit(code=1)
+        console.print_error(f"{len(failed)} of {len(selected)} case(s) failed (see above)")
+    if failed or diverged:
+        raise typer.Exit(code=console.EXIT_FAILED)
 
 
 def _run(
@@ -179,10 +188,6 @@ def _run(
     ``workers`` cases at once (default: the CPUs, at most the cases to run), ``threads``
     numba threads each (default: the workers asked for // the lanes used, so that a sweep
     uses as many cores as workers were asked for)."""
-    if path.exists() and not is_sweep_file(path):
-        raise LiaisonError(
-            f"{path} exists and is not a sweep results file; give another --output, or delete it"
-        )
     fingerprints = {c.name: spec.fingerprint(c.name) for c in selected}
     sources = {} if overwrite else finished_cases(path, fingerprints)
     todo = [c for c in selected if c.name not in sources]
@@ -338,8 +343,7 @@ def _comparison_table(
     spec: Sweep, selected, stored: StoredSweep, results: dict[str, CampaignOverview]
 ):
     """Table MCtable's layout, one row per case: mean over spacecraft, whole arc (after day)."""
-    after_days = {r.summary.after_day for r in results.values()}
-    after = f"after day {after_days.pop():g}" if len(after_days) == 1 else "after after_day"
+    after = _after_text(results)
     table = console.make_table(
         f"sweep '{spec.name}': RMS over runs, averaged over spacecraft; whole arc ({after})",
         [
@@ -379,7 +383,7 @@ def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview
     for result in results.values():
         names += [n for n in result.spacecraft if n not in names]
     table = console.make_table(
-        f"sweep '{spec.name}': RMS error per spacecraft, whole arc (after after_day)",
+        f"sweep '{spec.name}': RMS error per spacecraft, whole arc ({_after_text(results)})",
         ["case", *(f"{n}\n{q}" for n in names for q in ("position", "velocity")), "bias\nerror"],
     )
     for c in selected:
@@ -399,3 +403,12 @@ def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview
         bias = "\n".join(_fmt(v, 1.0, units.get(k, "")) for k, v in s.bias_error_rms.items())
         table.add_row(c.name, *cells, bias or "-")
     return table
+
+
+def _after_text(results: dict[str, CampaignOverview]) -> str:
+    """``after day 6`` when every case shares its day, else ``after each case's output.after_day``
+    (the table used to print a literal ``(after after_day)``)."""
+    days = {r.summary.after_day for r in results.values()}
+    if len(days) == 1:
+        return f"after day {days.pop():g}"
+    return "after each case's own output.after_day"

@@ -14,6 +14,8 @@ from liaison_cli.scenario import (
     load_scenario,
     resolved_parameters,
 )
+from liaison_cli.scenario.assemble import assemble_campaign, check_campaign_memory
+from liaison_cli.scenario.sweep_reader import is_sweep_file, load_sweep
 
 _COMPONENTS = (("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("vy", "m/s"), ("vz", "m/s"))
 
@@ -24,7 +26,6 @@ def validate(
         Path | None,
         typer.Argument(
             help="Scenario YAML file. Without it, the built-in paper baseline is checked.",
-            dir_okay=False,
             show_default=False,
         ),
     ] = None,
@@ -33,14 +34,51 @@ def validate(
     ] = False,
 ) -> None:
     """Check a scenario file, reporting every problem with its line and key path, and print
-    the resolved system constants, initial states and links."""
+    the resolved system constants, initial states and links.
+
+    A scenario with links is also checked as `liaison run` would run it (cadences against the
+    arc, epoch count and memory, after_day, substeps): what validate accepts, run can run. A
+    sweep file is recognised and every one of its cases is checked.
+    """
     with console.reporting_errors():
+        if scenario_path is not None and is_sweep_file(scenario_path):
+            _validate_sweep(scenario_path, as_json)
+            return
         scenario = load_scenario(scenario_path) if scenario_path else load_default_scenario()
         resolved = resolved_parameters(scenario, assemble(scenario))
+        if scenario.links:
+            setup, _ = assemble_campaign(scenario)
+            size = check_campaign_memory(scenario, setup)
+            resolved["campaign"] = {
+                "runs": size.n_runs,
+                "epochs": size.n_epochs,
+                "states": size.n_states,
+                "memory_estimate_bytes": size.memory_bytes,
+            }
     if as_json:
         console.print_json(resolved)
     else:
         _print_tables(resolved)
+
+
+def _validate_sweep(path: Path, as_json: bool) -> None:
+    spec = load_sweep(path)
+    if as_json:
+        console.print_json(
+            {
+                "sweep": spec.name,
+                "base": str(spec.base_path),
+                "cases": {
+                    c.name: {"seed": c.seed, "runs": spec.case_runs[c.name]} for c in spec.cases
+                },
+            }
+        )
+        return
+    console.print_note(
+        f"Sweep OK: '{spec.name}', {len(spec.cases)} case(s) of {spec.base_path}, each checked "
+        f"as `liaison run` would run it; `liaison sweep {path} --list` lists them, "
+        f"`liaison sweep {path}` runs them."
+    )
 
 
 def _print_tables(resolved: dict[str, Any]) -> None:
@@ -82,6 +120,13 @@ def _print_tables(resolved: dict[str, Any]) -> None:
                 _sigma_source(link),
             )
         console.print_table(table)
+    campaign = resolved.get("campaign")
+    if campaign:
+        console.print_note(
+            f"Campaign: {campaign['runs']} runs x {campaign['epochs']:,} epochs x "
+            f"{campaign['states']} states, about "
+            f"{campaign['memory_estimate_bytes'] / 2**30:.2f} GiB of memory (estimate)."
+        )
     if resolved["reserved_sections"]:
         sections = ", ".join(resolved["reserved_sections"])
         console.print_note(f"Kept for later validation: {sections}.")

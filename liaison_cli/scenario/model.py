@@ -6,6 +6,8 @@ Nothing here knows about YAML: the reader in `yaml_reader.py` builds them.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -500,6 +502,11 @@ class Scenario:
     lines : Mapping[str, int]
         1-based line of every key path of the file, so that later stages (``assemble``) can
         report a problem at its place with :meth:`issue`.
+    fingerprint : str
+        SHA-256 (hex) of the scenario's content: the YAML data with its keys sorted, so that
+        comments, layout and key order do not change it (:func:`scenario_fingerprint`). A results
+        file records it, so that an observability study of one scenario is not merged into the
+        results of another.
     """
 
     name: str
@@ -515,7 +522,15 @@ class Scenario:
     links: tuple[LinkSettings, ...] = ()
     campaign: CampaignSettings = CampaignSettings()
     observability: ObservabilitySectionSettings = ObservabilitySectionSettings()
+    fingerprint: str = ""
 
     def issue(self, key_path: str, expected: str, got: str, hint: str | None = None) -> Issue:
         """Return an :class:`~liaison_cli.errors.Issue` at ``key_path`` of this scenario's file."""
         return Issue(key_path, expected, got, nearest_line(self.lines, key_path), self.source, hint)
+
+
+def scenario_fingerprint(data: Any) -> str:
+    """Return the SHA-256 (hex) of a scenario's plain data (what the YAML file holds), keys
+    sorted: the same for two files that differ only by comments, layout or key order."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str, allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from liaison_cli.campaign.budget import available_memory_bytes, campaign_size
 from liaison_cli.campaign.monte_carlo import CampaignSetup
 from liaison_cli.campaign.sweep import (
     SEED_MODES,
@@ -92,6 +93,8 @@ class Sweep:
         Case name -> the case's scenario YAML (self-contained: ``liaison run`` reproduces it).
     case_runs : Mapping[str, int]
         Case name -> its Monte Carlo runs.
+    case_memory_bytes : Mapping[str, int]
+        Case name -> the estimated peak memory of its campaign, bytes (campaign/budget.py).
     """
 
     name: str
@@ -108,6 +111,7 @@ class Sweep:
     cases: tuple[SweepCase, ...]
     case_texts: Mapping[str, str] = field(repr=False)
     case_runs: Mapping[str, int]
+    case_memory_bytes: Mapping[str, int] = field(default_factory=dict, repr=False)
 
     def case(self, name: str) -> SweepCase:
         """Return the case called ``name``; KeyError if there is none."""
@@ -115,6 +119,29 @@ class Sweep:
             if case.name == name:
                 return case
         raise KeyError(name)
+
+    def check_memory(self, names: Sequence[str], workers: int) -> None:
+        """Raise ScenarioError when ``workers`` of the cases ``names`` at once (the largest
+        ones) need more memory than this machine has available."""
+        sizes = sorted((self.case_memory_bytes.get(n, 0) for n in names), reverse=True)
+        needed = sum(sizes[: max(1, workers)])
+        available = available_memory_bytes()
+        if available is None or needed <= available:
+            return
+        raise ScenarioError(
+            [
+                Issue(
+                    "runs",
+                    f"cases that fit in the memory available ({available / 2**30:.1f} GiB) "
+                    f"{min(workers, len(sizes))} at a time",
+                    f"about {needed / 2**30:.1f} GiB",
+                    None,
+                    str(self.path),
+                    "run fewer cases at once (--workers), fewer runs (--runs), or shorten the "
+                    "arc or lengthen the cadence of the largest cases",
+                )
+            ]
+        )
 
     def fingerprint(self, name: str) -> str:
         """Return the SHA-256 of a case's scenario text (which holds its seed and runs).
@@ -245,6 +272,7 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
 
     texts: dict[str, str] = {}
     case_runs: dict[str, int] = {}
+    case_memory: dict[str, int] = {}
     issues: list[Issue] = []
     for case in cases:
         where = _override_lines(r, fixed, axes, case, sweep_runs)
@@ -288,6 +316,7 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
             )
         texts[case.name] = case_text
         case_runs[case.name] = setup.monte_carlo.n_runs
+        case_memory[case.name] = campaign_size(setup).memory_bytes
     issues = list(r.issues) + _unique(issues)
     if issues:
         raise ScenarioError(sorted(issues, key=lambda i: (i.file != file, i.line or 0)))
@@ -306,6 +335,7 @@ def load_sweep(path: str | Path, *, runs: int | None = None, seed: int | None = 
         cases=cases,
         case_texts=MappingProxyType(texts),
         case_runs=MappingProxyType(case_runs),
+        case_memory_bytes=MappingProxyType(case_memory),
     )
 
 

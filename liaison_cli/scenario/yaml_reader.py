@@ -46,6 +46,7 @@ from liaison_cli.scenario.model import (
     RotatingState,
     Scenario,
     SpacecraftSettings,
+    scenario_fingerprint,
 )
 from liaison_cli.scenario.observability_reader import read_observability
 
@@ -339,6 +340,7 @@ def _read_scenario(r: Reader, data: Any, text: str, source_path: Path | None) ->
         observability=observability,
         sections=MappingProxyType(sections),
         lines=MappingProxyType(dict(r.lines)),
+        fingerprint=scenario_fingerprint(data),
     )
 
 

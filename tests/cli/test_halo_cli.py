@@ -27,9 +27,10 @@ def test_json_output_for_l2_south_at_jacobi_309():
     assert (data["point"], data["family"]) == ("L2", "south")
 
 
-def test_table_output_with_amplitude_target_in_metres():
+@pytest.mark.parametrize("amplitude", ["30000km", "3e7m", "3.0e7 m"])
+def test_table_output_with_amplitude_target_with_its_unit(amplitude):
     result = runner.invoke(
-        app, ["halo", "--point", "L1", "--family", "north", "--z-amplitude-m", "30000e3"]
+        app, ["halo", "--point", "L1", "--family", "north", "--z-amplitude", amplitude]
     )
     assert result.exit_code == 0, result.output
     for text in (
@@ -50,16 +51,22 @@ def test_table_output_with_amplitude_target_in_metres():
         (["--point", "L2", "--family", "east", "--jacobi", "3.09"], "--family"),
         (["--point", "L2", "--family", "south"], "--jacobi"),
         (
-            ["--point", "L2", "--family", "south", "--jacobi", "3.09", "--z-amplitude-m", "1e7"],
-            "--z-amplitude-m",
+            ["--point", "L2", "--family", "south", "--jacobi", "3.09", "--z-amplitude", "1e7m"],
+            "--z-amplitude",
         ),
-        (["--point", "L2", "--family", "south", "--z-amplitude-m", "-1"], "--z-amplitude-m"),
+        (["--point", "L2", "--family", "south", "--z-amplitude", "-1km"], "--z-amplitude"),
+        (["--point", "L2", "--family", "south", "--z-amplitude", "58e6"], "--z-amplitude"),
+        # issue 10: nan and inf were a traceback (the YAML path refused them cleanly)
+        (["--point", "L2", "--family", "south", "--jacobi", "nan"], "--jacobi"),
+        (["--point", "L2", "--family", "south", "--jacobi", "inf"], "--jacobi"),
+        (["--point", "L2", "--family", "south", "--jacobi", "-inf"], "--jacobi"),
+        (["--point", "L2", "--family", "south", "--z-amplitude", "infkm"], "--z-amplitude"),
     ],
 )
 def test_bad_values_exit_with_usage_code_2(args, option):
     result = runner.invoke(app, ["halo", *args])
     assert result.exit_code == 2
-    assert option in result.output
+    assert option in result.output and "Traceback" not in result.output
 
 
 def test_unreachable_jacobi_constant_exits_with_code_2_and_the_range():

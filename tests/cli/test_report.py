@@ -38,8 +38,10 @@ def test_report_writes_figures_and_markdown_next_to_the_file(tmp_path):
     assert other.exit_code == 0 and (tmp_path / "x" / "report.md").is_file()
 
 
-def test_report_of_a_file_that_is_not_results_exits_1(tmp_path):
+def test_report_of_a_file_that_is_not_results_exits_2(tmp_path):
+    """A file that is not a results file is bad input (exit 2), one error line."""
     bad = tmp_path / "x.h5"
     bad.write_bytes(b"not hdf5")
     result = runner.invoke(app, ["report", str(bad)])
-    assert result.exit_code == 1 and "not an HDF5 file" in result.output
+    assert result.exit_code == 2 and "not an HDF5 file" in result.output
+    assert "Traceback" not in result.output

@@ -184,8 +184,12 @@ def test_divergence_is_flagged_and_the_campaign_goes_on(tmp_path):
     the campaign still finishes and reports them."""
     path = short(tmp_path, "bias_neglected", hours=1.0)
     path.write_text(path.read_text().replace("bias: {range_m: 10.0}", "bias: {range_m: 1.0e7}"))
-    data = _run(str(path), "-o", str(tmp_path / "r.h5"), "--no-plots")
-    assert data["diverged_runs"] == 4
+    out = tmp_path / "r.h5"
+    result = runner.invoke(app, ["run", str(path), "-o", str(out), "--no-plots", "--json"])
+    # issue 10: a campaign whose every run diverged used to exit 0; now 1, results written
+    assert result.exit_code == 1, result.output
+    assert json.loads(result.stdout)["diverged_runs"] == 4
+    assert "4 of 4 runs diverged" in result.output and out.is_file()
 
 
 def test_killed_run_leaves_no_partial_results_file(tmp_path):

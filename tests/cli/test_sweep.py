@@ -98,6 +98,7 @@ def test_json_has_every_case_and_a_case_reruns_alone_with_liaison_run(tmp_path):
     assert alone.exit_code == 0, alone.output
     a, b = json.loads(alone.stdout), cases["range-120s"]
     a.pop("elapsed_s"), b.pop("elapsed_s")
+    assert a.pop("output")["results"] == str(tmp_path / "r.h5")  # run --json names its file
     assert a == b
 
 
