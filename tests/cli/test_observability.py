@@ -144,3 +144,29 @@ def test_run_json_and_footer_report_the_filter_efficiency(tmp_path):
         e = data["filter_efficiency"][name]
         assert 0.2 < e["position"] < 5 and 0.2 < e["velocity"] < 5
         assert e["position_crlb_after_m"] > 0 and e["position_standard_error"] > 0
+
+
+def test_a_results_file_of_another_scenario_is_refused_unless_forced(tmp_path):
+    """Issue 10: `-o FILE` silently replaced the observability/ group of a file holding a
+    campaign of another scenario, and `liaison report` drew one next to the other."""
+    run_file = tmp_path / "run.h5"
+    first = short(tmp_path)
+    result = runner.invoke(app, ["run", str(first), "-o", str(run_file), "--no-plots"])
+    assert result.exit_code == 0, result.output
+    other = tmp_path / "other.yaml"
+    other.write_text(first.read_text().replace("cadence_s: 60.0 ", "cadence_s: 120.0 "))
+    before = run_file.read_bytes()
+    refused = runner.invoke(app, ["observability", str(other), "-o", str(run_file)])
+    assert refused.exit_code == 2 and "--force" in refused.output, refused.output
+    assert run_file.read_bytes() == before  # nothing was written
+    forced = runner.invoke(app, ["observability", str(other), "-o", str(run_file), "--force"])
+    assert forced.exit_code == 0, forced.output
+    assert read_observability(run_file).state_names  # the group is there now
+
+
+def test_the_default_window_fits_a_short_arc(tmp_path):
+    """The scenario's default 1-day window on a 6-hour arc is the whole arc, not an error."""
+    path = short(tmp_path, days=0.25)
+    path.write_text(path.read_text().replace("after_day: 1 ", "after_day: 0.1 "))
+    data = _observability(str(path), "-o", str(tmp_path / "o.h5"))
+    assert data["local"]["window_s"] == 21600.0
