@@ -12,6 +12,12 @@ values are the squares of ``O``'s, so they are computed from ``O``: with conditi
 
 States are named ``<spacecraft>.<x|y|z|vx|vy|vz>``; SI at the boundary, with the scaling of
 the chosen :class:`Normalisation` applied only inside the metrics.
+
+Long arcs (docs/design/long-arcs.md): no STM over the arc is ever inverted. The step
+transitions ``Phi(t_k, t_{k-1})`` come from propagating each interval from the truth with an
+identity STM, transitions between two epochs are products of steps, and every metric reports
+the numerical rank of ``O`` next to its condition number: a Gramian singular at working
+precision has an infinite condition number and says why, instead of raising.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import enum
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from liaison_cli.dynamics.propagate import Dynamics, propagate
@@ -82,6 +89,9 @@ class ObservationArc:
         ``(n_spacecraft, K + 1, 6)`` truth, m and m/s, in the dynamics frame.
     stms : np.ndarray
         ``(n_spacecraft, K + 1, 6, 6)`` ``Phi(t_k, t_0)`` per spacecraft, SI.
+    steps : np.ndarray
+        ``(n_spacecraft, K, 6, 6)`` ``Phi(t_k, t_{k-1})`` per spacecraft, SI, each propagated
+        over its own interval (:func:`step_transitions_along`), never from ``stms``.
     partials : np.ndarray
         ``(K, m, n)`` ``dh_j / dx(t_k)``, ``n = 6 n_spacecraft`` (per m and per m/s).
     sigma : np.ndarray
@@ -100,6 +110,7 @@ class ObservationArc:
     t_s: np.ndarray
     states: np.ndarray
     stms: np.ndarray
+    steps: np.ndarray
     partials: np.ndarray
     sigma: np.ndarray
     available: np.ndarray
@@ -125,16 +136,74 @@ class ObservationArc:
     def step_transitions(self) -> np.ndarray:
         """Return ``Phi(t_k, t_{k-1})`` per spacecraft, ``(n_spacecraft, K, 6, 6)``, SI.
 
-        ``Phi(t_k, t_0) Phi(t_{k-1}, t_0)^-1``, the inverse taken in the model's internal units
-        (better conditioned than SI, where the columns differ by the time unit).
+        Each interval propagated from the truth at ``t_{k-1}`` with an identity STM
+        (:func:`step_transitions_along`). The former ``Phi(t_k, t_0) Phi(t_{k-1}, t_0)^-1``
+        loses ``cond(Phi(t_{k-1}, t_0))`` of the digits, which over a year of halo
+        revolutions is all of them (docs/design/long-arcs.md).
         """
-        nd = self.units.stm_from_si(self.stms)
-        prev, curr = nd[:, :-1], nd[:, 1:]
-        # Phi_k Phi_{k-1}^-1 = (Phi_{k-1}^-T Phi_k^T)^T
-        step = np.swapaxes(
-            np.linalg.solve(np.swapaxes(prev, -1, -2), np.swapaxes(curr, -1, -2)), -1, -2
-        )
-        return self.units.stm_to_si(step)
+        return self.steps
+
+
+#: Intervals whose lengths agree to this (s) share one propagation of their mean length.
+_STEP_LENGTH_TOLERANCE_S = 1e-6
+#: Intervals per call of the propagator in :func:`step_transitions_along` (bounds memory).
+_STEP_CHUNK = 65_536
+
+
+def step_transitions_along(
+    dynamics: Dynamics, states_si: np.ndarray, t_s: np.ndarray, *, rtol: float = 1e-13
+) -> np.ndarray:
+    """Return ``Phi(t_k, t_{k-1})`` ``(..., K, 6, 6)``, SI, along trajectories sampled at
+    ``t_s``, by propagating each interval from its start state with an identity STM.
+
+    Parameters
+    ----------
+    dynamics
+        The force model; it must be autonomous (the CRTBP is): the step from ``t_{k-1}``
+        depends on the interval only through its length, so every interval of one length is
+        one batch of the one propagator (dynamics/propagate.py).
+    states_si
+        ``(..., K + 1, 6)`` states at ``t_s``, m and m/s (the truth).
+    t_s
+        ``(K + 1,)`` increasing epochs, s.
+    rtol
+        The propagator's tolerance (its default, applied to state and STM).
+
+    Notes
+    -----
+    Intervals whose lengths agree to 1e-6 s (a uniform grid's rounding) are propagated over
+    their mean length: an error of 1e-6 s changes the step by ``A 1e-6 s``, below 1e-11 of it
+    in the Earth-Moon CRTBP. Cost: about 7 us per interval and spacecraft (3.7 s for a year
+    at 60 s, two spacecraft).
+    """
+    x = np.asarray(states_si, dtype=float)
+    t = np.asarray(t_s, dtype=float)
+    if x.ndim < 2 or x.shape[-2] != t.size or x.shape[-1] != 6:
+        raise InputError(f"states_si must be (..., {t.size}, 6) for {t.size} epochs, got {x.shape}")
+    lead = x.shape[:-2]
+    K = t.size - 1
+    start = x[..., :-1, :].reshape(-1, K, 6)
+    out = np.empty((start.shape[0], K, 6, 6))
+    if K == 0:
+        return out.reshape(lead + (0, 6, 6))
+    dt = np.diff(t)
+    if not np.all(dt > 0):
+        raise InputError("t_s must be strictly increasing")
+    # group equal lengths: sort, then split where consecutive lengths differ by > tolerance
+    order = np.argsort(dt, kind="stable")
+    cuts = np.flatnonzero(np.diff(dt[order]) > _STEP_LENGTH_TOLERANCE_S) + 1
+    for group in np.split(order, cuts):
+        length = float(np.mean(dt[group]))
+        flat = start[:, group].reshape(-1, 6)
+        stm = np.empty((flat.shape[0], 6, 6))
+        for lo in range(0, flat.shape[0], _STEP_CHUNK):
+            hi = min(lo + _STEP_CHUNK, flat.shape[0])
+            prop = propagate(
+                dynamics, flat[lo:hi], np.array([0.0, length]), with_stm=True, rtol=rtol, atol=rtol
+            )
+            stm[lo:hi] = prop.stms[:, 1]
+        out[:, group] = stm.reshape(start.shape[0], group.size, 6, 6)
+    return out.reshape(lead + (K, 6, 6))
 
 
 def linearise_along_truth(
@@ -169,6 +238,7 @@ def linearise_along_truth(
     t = np.asarray(t_s, dtype=float)
     prop = propagate(dynamics, np.asarray(initial_states_si, dtype=float), t, with_stm=True)
     states, stms = prop.states, prop.stms
+    steps = step_transitions_along(dynamics, states, t)
     n_sc, K, m = states.shape[0], t.size - 1, len(specs)
     if len(spacecraft) != n_sc or len(observable_names) != m:
         raise InputError(
@@ -196,6 +266,7 @@ def linearise_along_truth(
         t_s=t,
         states=states,
         stms=stms,
+        steps=steps,
         partials=partials,
         sigma=sigma,
         available=available,
@@ -235,6 +306,22 @@ def _scales(arc: ObservationArc, normalisation: Normalisation) -> tuple[np.ndarr
     raise InputError(f"unknown normalisation {normalisation!r}")
 
 
+def _measurement_mask(
+    arc: ObservationArc, observables: Sequence[int] | None, epochs: slice | np.ndarray | None = None
+) -> np.ndarray:
+    """Return ``(K, m)``: available measurements of the chosen observables and epochs."""
+    mask = arc.available.copy()
+    if observables is not None:
+        keep = np.zeros(mask.shape[1], dtype=bool)
+        keep[list(observables)] = True
+        mask &= keep[None, :]
+    if epochs is not None:
+        selected = np.zeros(mask.shape[0], dtype=bool)
+        selected[epochs] = True
+        mask &= selected[:, None]
+    return mask
+
+
 def observability_matrix(
     arc: ObservationArc,
     normalisation: Normalisation = Normalisation.NONDIMENSIONAL,
@@ -257,33 +344,63 @@ def observability_matrix(
         Measurement epochs to use (indices into ``arc.t_s[1:]``; default: all).
     reference_index
         Index into ``arc.t_s`` of the epoch whose state the rows are sensitive to: 0 for
-        ``t_0`` (paper eq. "Neqn"); ``i`` gives ``H_k Phi(t_k, t_i)`` (a local Gramian).
+        ``t_0`` (paper eq. "Neqn", the propagator's ``Phi(t_k, t_0)``); ``i`` gives
+        ``H_k Phi(t_k, t_i)`` (a local Gramian), ``Phi(t_k, t_i)`` the product of the step
+        transitions between the two epochs (:func:`transitions_from`).
     """
-    G = arc.sensitivities()
     col, row = _scales(arc, normalisation)
-    mask = arc.available.copy()
-    if observables is not None:
-        keep = np.zeros(mask.shape[1], dtype=bool)
-        keep[list(observables)] = True
-        mask &= keep[None, :]
-    if epochs is not None:
-        selected = np.zeros(mask.shape[0], dtype=bool)
-        selected[epochs] = True
-        mask &= selected[:, None]
+    mask = _measurement_mask(arc, observables, epochs)
+    if reference_index == 0:
+        G = arc.sensitivities()
+    else:
+        chain = transitions_from(arc, reference_index)[:, 1:]  # (n_sc, K, 6, 6)
+        G = np.empty_like(arc.partials)
+        for s in range(len(arc.spacecraft)):
+            block = slice(6 * s, 6 * s + 6)
+            G[..., block] = np.einsum("kjc,kcd->kjd", arc.partials[..., block], chain[s])
     rows = G[mask] * row[mask][:, None]
-    if reference_index != 0:
-        rows = rows @ _inverse_block_stm(arc, reference_index)
     return rows * col[None, :]
 
 
-def _inverse_block_stm(arc: ObservationArc, index: int) -> np.ndarray:
-    """Return the block-diagonal ``Phi(t_index, t_0)^-1`` ``(n, n)``, SI (inverted in ND)."""
-    n = arc.n_states
-    out = np.zeros((n, n))
-    for s in range(len(arc.spacecraft)):
-        nd = arc.units.stm_from_si(arc.stms[s, index])
-        out[6 * s : 6 * s + 6, 6 * s : 6 * s + 6] = arc.units.stm_to_si(np.linalg.inv(nd))
+def transitions_from(arc: ObservationArc, index: int) -> np.ndarray:
+    """Return ``Phi(t_k, t_index)`` for every arc epoch, ``(n_spacecraft, K + 1, 6, 6)``, SI.
+
+    Forward (``k > index``) a product of the step transitions, backward a product of their
+    SVD pseudo-inverses (a step of one measurement interval is far from singular; no
+    transition over the arc is inverted).
+    """
+    K = arc.t_s.size - 1
+    if not 0 <= index <= K:
+        raise InputError(f"index must be an epoch of the arc, 0 to {K}, got {index}")
+    steps = np.ascontiguousarray(arc.steps)
+    inverse = np.ascontiguousarray(np.linalg.pinv(steps[:, :index])) if index else steps[:, :0]
+    out = np.empty((steps.shape[0], K + 1, 6, 6))
+    _chain_kernel(steps, inverse, index, out)
     return out
+
+
+@numba.njit(cache=True)
+def _chain_kernel(steps, inverse, index, out):
+    """``out[s, k] = Phi(t_k, t_index)`` from ``steps[s, k-1] = Phi(t_k, t_{k-1})`` and
+    ``inverse[s, k] = Phi(t_{k+1}, t_k)^+`` (``k < index``)."""
+    n_sc, K = steps.shape[0], steps.shape[1]
+    for s in range(n_sc):
+        out[s, index] = np.eye(6)
+        for k in range(index + 1, K + 1):
+            _matmul6(steps[s, k - 1], out[s, k - 1], out[s, k])
+        for k in range(index - 1, -1, -1):
+            _matmul6(inverse[s, k], out[s, k + 1], out[s, k])
+
+
+@numba.njit(cache=True, inline="always")
+def _matmul6(a, b, c):
+    """``c = a @ b`` for 6x6 matrices (explicit loops: no BLAS call per tiny product)."""
+    for i in range(6):
+        for j in range(6):
+            v = 0.0
+            for k in range(6):
+                v += a[i, k] * b[k, j]
+            c[i, j] = v
 
 
 def gramian(
@@ -313,15 +430,30 @@ class ObservabilityMetrics:
     n_measurements : int
         Scalar measurements summed.
     singular_values : np.ndarray
-        ``(n,)`` of ``N``, largest first (units of ``normalisation``).
+        ``(n,)`` of ``N``, largest first (units of ``normalisation``); NaN when undefined.
     right_singular_vectors : np.ndarray
-        ``(n, n)``; column ``i`` belongs to ``singular_values[i]``.
+        ``(n, n)``; column ``i`` belongs to ``singular_values[i]`` (NaN when undefined).
+    rank : int
+        Numerical rank of ``N``: the singular values of ``O`` above ``max(n_rows, n) eps
+        s_max(O)`` (the rule of ``numpy.linalg.matrix_rank``; Press et al., *Numerical
+        Recipes*, section 2.6). 0 when undefined.
+    rank_tolerance : float
+        That threshold as a fraction of ``N``'s largest singular value,
+        ``(max(n_rows, n) eps)^2`` (dimensionless): singular values of ``N`` below it are
+        rounding.
     condition_number : float
-        ``s_max / s_min`` (inf when ``s_min`` is 0).
+        ``s_max / s_min`` at full rank; inf when ``rank < n`` (singular at working precision:
+        the smallest singular values are rounding, their ratio is no property of the
+        problem); NaN when undefined.
     unobservability_index : float
-        ``1 / s_min`` (Krener & Ide 2009; paper section "Observability").
+        ``1 / s_min`` (Krener & Ide 2009; paper section "Observability"); inf or NaN as the
+        condition number.
     ranking : tuple[str, ...]
-        States from most to least observable (:func:`rank_states`).
+        States from most to least observable (:func:`rank_states`); state order when
+        undefined.
+    reason : str
+        Why the metrics are not all finite ("" at full rank): no measurement, the rank
+        deficiency, or non-finite sensitivities (an STM that overflowed).
     """
 
     normalisation: Normalisation
@@ -332,6 +464,9 @@ class ObservabilityMetrics:
     condition_number: float
     unobservability_index: float
     ranking: tuple[str, ...]
+    rank: int = 0
+    rank_tolerance: float = float("nan")
+    reason: str = ""
 
 
 def rank_states(right_singular_vectors: np.ndarray, names: Sequence[str]) -> tuple[str, ...]:
@@ -356,36 +491,89 @@ def rank_states(right_singular_vectors: np.ndarray, names: Sequence[str]) -> tup
     return tuple(names[j] for j in order)
 
 
+@dataclass(frozen=True, slots=True)
+class _Spectrum:
+    """Singular values of ``N`` from those of a matrix ``O`` (or of its R factor)."""
+
+    singular_values: np.ndarray  # (n,) of N
+    right_singular_vectors: np.ndarray  # (n, n)
+    rank: int
+    rank_tolerance: float
+    condition_number: float
+    unobservability_index: float
+    reason: str
+
+
+def _spectrum(O: np.ndarray, n_rows: int) -> _Spectrum:
+    """Return the spectrum of ``N = O^T O`` for ``O`` ``(r, n)`` standing for ``n_rows``
+    measurement rows (``O`` may be their R factor, with the same singular values)."""
+    n = O.shape[1]
+    eps = np.finfo(float).eps
+    rel = float(max(n_rows, n) * eps)
+    nan = float("nan")
+    if n_rows == 0 or O.shape[0] == 0:
+        return _Spectrum(np.zeros(n), np.eye(n), 0, rel**2, np.inf, np.inf, "no measurement")
+    if not np.all(np.isfinite(O)):
+        return _Spectrum(
+            np.full(n, nan),
+            np.full((n, n), nan),
+            0,
+            rel**2,
+            nan,
+            nan,
+            "undefined: non-finite sensitivities (an STM or partial overflowed)",
+        )
+    try:
+        # full V only when there are fewer rows than states (then U is small anyway)
+        _, s_o, Vt = np.linalg.svd(O, full_matrices=O.shape[0] < n)
+    except np.linalg.LinAlgError as exc:  # LAPACK's iteration did not converge
+        reason = f"undefined: the SVD failed ({exc})"
+        return _Spectrum(np.full(n, nan), np.full((n, n), nan), 0, rel**2, nan, nan, reason)
+    s = np.zeros(n)
+    s[: s_o.size] = s_o**2
+    rank = int(np.sum(s_o > rel * s_o[0])) if s_o[0] > 0 else 0
+    if rank == n:
+        return _Spectrum(s, Vt.T, rank, rel**2, float(s[0] / s[-1]), float(1.0 / s[-1]), "")
+    reason = (
+        f"singular at working precision: rank {rank} of {n} (singular values of N below "
+        f"{rel**2:.2g} of the largest are rounding)"
+    )
+    return _Spectrum(s, Vt.T, rank, rel**2, np.inf, np.inf, reason)
+
+
 def metrics_from_matrix(
     O: np.ndarray,
     names: Sequence[str],
     *,
     normalisation: Normalisation,
     observable_names: Sequence[str] = (),
+    n_rows: int | None = None,
 ) -> ObservabilityMetrics:
-    """Return the metrics of ``N = O^T O`` from the SVD of ``O`` ``(n_rows, n)``."""
-    n = O.shape[1]
-    if O.shape[0] == 0:
-        s = np.zeros(n)
-        V = np.eye(n)
-    else:
-        # full V only when there are fewer rows than states (then U is small anyway)
-        _, s_o, Vt = np.linalg.svd(O, full_matrices=O.shape[0] < n)
-        s = np.zeros(n)
-        s[: s_o.size] = s_o**2
-        V = Vt.T
-    with np.errstate(divide="ignore"):
-        condition = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
-        unobservability = float(1.0 / s[-1]) if s[-1] > 0 else float("inf")
+    """Return the metrics of ``N = O^T O`` from the SVD of ``O`` ``(n_rows, n)``.
+
+    ``n_rows`` is the number of measurement rows ``O`` stands for, when it is their R factor
+    (the rank tolerance depends on it); default ``O.shape[0]``. Never raises on a singular or
+    non-finite ``O``: :class:`ObservabilityMetrics` says so.
+    """
+    rows = int(O.shape[0] if n_rows is None else n_rows)
+    sp = _spectrum(np.asarray(O, dtype=float), rows)
+    ranking = (
+        rank_states(sp.right_singular_vectors, names)
+        if np.all(np.isfinite(sp.right_singular_vectors))
+        else tuple(names)
+    )
     return ObservabilityMetrics(
         normalisation=normalisation,
         observable_names=tuple(observable_names),
-        n_measurements=int(O.shape[0]),
-        singular_values=s,
-        right_singular_vectors=V,
-        condition_number=condition,
-        unobservability_index=unobservability,
-        ranking=rank_states(V, names),
+        n_measurements=rows,
+        singular_values=sp.singular_values,
+        right_singular_vectors=sp.right_singular_vectors,
+        condition_number=sp.condition_number,
+        unobservability_index=sp.unobservability_index,
+        ranking=ranking,
+        rank=sp.rank,
+        rank_tolerance=sp.rank_tolerance,
+        reason=sp.reason,
     )
 
 
@@ -433,9 +621,14 @@ class LocalObservability:
     n_measurements : np.ndarray
         ``(W,)`` scalar measurements in each window.
     singular_values : np.ndarray
-        ``(W, n)`` largest first; zeros where a window holds too few measurements.
+        ``(W, n)`` largest first; zeros where a window holds no measurement, NaN where its
+        sensitivities are not finite.
     condition_number, unobservability_index : np.ndarray
-        ``(W,)``; inf where the window's Gramian is singular.
+        ``(W,)``; inf where the window's Gramian is singular at working precision (``rank <
+        n``, e.g. too few measurements), NaN where undefined.
+    rank : np.ndarray
+        ``(W,)`` int numerical rank of each window's Gramian (the rule of
+        :class:`ObservabilityMetrics`, with the window's number of rows).
     """
 
     window_s: float
@@ -446,6 +639,7 @@ class LocalObservability:
     singular_values: np.ndarray
     condition_number: np.ndarray
     unobservability_index: np.ndarray
+    rank: np.ndarray | None = None
 
 
 def local_observability(
@@ -458,13 +652,21 @@ def local_observability(
 ) -> LocalObservability:
     """Return the Gramian metrics over windows of ``window_s`` starting every ``step_s`` (s).
 
-    Windows must fit in the arc; starts are the arc epochs nearest to ``t_0 + i step_s``.
-    Cost: one SVD of a ``(rows in window, n)`` matrix per window.
+    Windows must fit in the arc; starts are the arc epochs nearest to ``t_0 + i step_s``, and
+    a window holds the measurements at ``t_start < t_k <= t_start + window_s``.
+
+    Notes
+    -----
+    No STM is inverted: the window starts and ends cut the arc into blocks ``(b_j, b_j+1]``;
+    within a block the rows ``H_k Phi(t_k, t_bj)`` chain the step transitions, and their R
+    factor ``R_j`` (QR) keeps their singular values. A window from ``b_a`` to ``b_c`` then has
+    ``O = [R_j Phi(t_bj, t_ba)]`` over its blocks (``Phi(t_bj, t_ba)`` the product of the
+    blocks' end-to-end transitions), a few dozen rows, whose SVD gives the window's metrics.
+    Each measurement row is processed once whatever the overlap of the windows.
     """
     if not (window_s > 0 and step_s > 0):
         raise InputError(f"window_s and step_s must be positive, got {window_s}, {step_s}")
     t = arc.t_s
-    t_meas = t[1:]
     last_start = t[-1] - window_s
     if last_start < t[0] - 1e-9:
         raise InputError(
@@ -473,42 +675,85 @@ def local_observability(
         )
     targets = np.arange(t[0], last_start + 1e-9, step_s)
     starts = np.unique(np.clip(np.searchsorted(t, targets - 1e-9), 0, t.size - 1))
-    n = arc.n_states
+    ends = np.searchsorted(t, t[starts] + window_s + 1e-9, side="right") - 1
+    n, n_sc = arc.n_states, len(arc.spacecraft)
     W = starts.size
+    col, row = _scales(arc, normalisation)
+    mask = _measurement_mask(arc, observables)
+    boundaries = np.unique(np.concatenate([starts, ends])).astype(np.int64)
+    G = np.zeros_like(arc.partials)
+    ends_T = np.empty((max(boundaries.size - 1, 0), n_sc, 6, 6))
+    _block_sensitivities(
+        np.ascontiguousarray(arc.steps), np.ascontiguousarray(arc.partials), boundaries, G, ends_T
+    )
+    # every available row once, in epoch order, with the block it belongs to
+    epoch_of_row = np.nonzero(mask)[0] + 1  # arc index of each row's epoch
+    rows_all = G[mask] * row[mask][:, None]
+    cut = np.searchsorted(epoch_of_row, boundaries, side="right")  # rows up to each boundary
+    R_blocks = []
+    for j in range(boundaries.size - 1):
+        block_rows = rows_all[cut[j] : cut[j + 1]]
+        if block_rows.shape[0] > n:
+            block_rows = np.linalg.qr(block_rows, mode="r")
+        R_blocks.append(block_rows)
+    counts = np.diff(cut)
+    first = np.searchsorted(boundaries, starts)
+    last = np.searchsorted(boundaries, ends)
     singular = np.zeros((W, n))
     cond = np.full(W, np.inf)
     unobs = np.full(W, np.inf)
-    counts = np.zeros(W, dtype=np.int64)
-    G = arc.sensitivities()
-    col, row = _scales(arc, normalisation)
-    mask = arc.available.copy()
-    if observables is not None:
-        keep = np.zeros(mask.shape[1], dtype=bool)
-        keep[list(observables)] = True
-        mask &= keep[None, :]
-    # every available row once, with its epoch; a window is then a contiguous slice
-    epoch_of_row = np.nonzero(mask)[0]
-    rows_all = G[mask] * row[mask][:, None]
-    first = np.searchsorted(t_meas[epoch_of_row], t[starts], side="right")
-    last = np.searchsorted(t_meas[epoch_of_row], t[starts] + window_s + 1e-9, side="right")
-    for w, i in enumerate(starts):
-        rows = rows_all[first[w] : last[w]] @ _inverse_block_stm(arc, int(i)) * col[None, :]
-        counts[w] = rows.shape[0]
-        if rows.shape[0] == 0:
-            continue
-        m = metrics_from_matrix(rows, arc.state_names, normalisation=normalisation)
-        singular[w], cond[w], unobs[w] = (
-            m.singular_values,
-            m.condition_number,
-            m.unobservability_index,
+    rank = np.zeros(W, dtype=np.int64)
+    n_rows = np.zeros(W, dtype=np.int64)
+    for w in range(W):
+        B = np.broadcast_to(np.eye(6), (n_sc, 6, 6))
+        parts = []
+        for j in range(first[w], last[w]):
+            Rj = R_blocks[j]
+            if Rj.shape[0]:
+                parts.append(np.einsum("rsc,scd->rsd", Rj.reshape(-1, n_sc, 6), B).reshape(-1, n))
+            B = np.einsum("scd,sde->sce", ends_T[j], B)
+        n_rows[w] = counts[first[w] : last[w]].sum()
+        O = np.concatenate(parts) * col[None, :] if parts else np.zeros((0, n))
+        sp = _spectrum(O, int(n_rows[w]))
+        singular[w], cond[w], unobs[w], rank[w] = (
+            sp.singular_values,
+            sp.condition_number,
+            sp.unobservability_index,
+            sp.rank,
         )
     return LocalObservability(
         window_s=float(window_s),
         step_s=float(step_s),
         normalisation=normalisation,
         t_start_s=t[starts].copy(),
-        n_measurements=counts,
+        n_measurements=n_rows,
         singular_values=singular,
         condition_number=cond,
         unobservability_index=unobs,
+        rank=rank,
     )
+
+
+@numba.njit(cache=True)
+def _block_sensitivities(steps, partials, boundaries, G, ends_T):
+    """Rows ``G[k-1] = H_k blockdiag(Phi(t_k, t_bj))`` for the arc epochs ``k`` of each block
+    ``(b_j, b_j+1]`` and ``ends_T[j] = Phi(t_bj+1, t_bj)`` per spacecraft, chaining the steps
+    ``steps[s, k-1] = Phi(t_k, t_k-1)`` (epochs outside every block are left untouched)."""
+    n_sc = steps.shape[0]
+    m = partials.shape[1]
+    M = np.empty((n_sc, 6, 6))
+    tmp = np.empty((6, 6))
+    for j in range(boundaries.size - 1):
+        for s in range(n_sc):
+            M[s] = np.eye(6)
+        for k in range(boundaries[j] + 1, boundaries[j + 1] + 1):
+            for s in range(n_sc):
+                _matmul6(steps[s, k - 1], M[s], tmp)
+                M[s] = tmp
+                for jo in range(m):
+                    for d in range(6):
+                        v = 0.0
+                        for c in range(6):
+                            v += partials[k - 1, jo, 6 * s + c] * M[s, c, d]
+                        G[k - 1, jo, 6 * s + d] = v
+        ends_T[j] = M

@@ -56,6 +56,10 @@ class ConsistencySummary:
     nis_inside: bool
     nees_fraction_inside: float = float("nan")  # of epochs after after_day, run average inside
     nis_fraction_inside: float = float("nan")
+    #: of the (run, epoch) NEES values after after_day of the runs used, the fraction that is
+    #: undefined (NaN: a covariance numerically semi-definite after a long arc without
+    #: measurements, docs/design/long-arcs.md); left out of the means.
+    nees_undefined_fraction: float = 0.0
 
 
 def _nanmean(a: np.ndarray, axis=None) -> np.ndarray:
@@ -177,12 +181,18 @@ def consistency_summary(
     nis: np.ndarray,
     n_states: int,
     after_s: float,
+    *,
+    ok_runs: np.ndarray | None = None,
 ) -> tuple[ConsistencySummary, dict[str, np.ndarray]]:
     """Return NEES/NIS means after ``after_s`` with their 95 % bounds, and per-epoch series.
 
-    ``nees`` is ``(runs, T)``; ``nis`` ``(runs, K, m)``. Runs that failed (NaN) are left out.
+    ``nees`` is ``(runs, T)``; ``nis`` ``(runs, K, m)``. Only the runs in ``ok_runs``
+    ``(runs,)`` bool are used (the runs whose status is ok); by default those whose NEES is
+    finite at every epoch (a failed run is NaN from its failure on). Within the runs used, an
+    undefined (NaN) NEES at some epochs is left out of the means and counted
+    (``nees_undefined_fraction``).
     """
-    ok = np.all(np.isfinite(nees), axis=1)
+    ok = np.all(np.isfinite(nees), axis=1) if ok_runs is None else np.asarray(ok_runs, bool)
     n_ok = int(ok.sum())
     with np.errstate(invalid="ignore"):
         nees_k = _nanmean(nees[ok], axis=0) if n_ok else np.full(nees.shape[1], np.nan)
@@ -191,6 +201,8 @@ def consistency_summary(
         count = np.sum(np.isfinite(nis_runs), axis=(0, 2))
         nis_k = np.where(count > 0, np.nansum(nis_runs, axis=(0, 2)) / np.maximum(count, 1), np.nan)
     after, after_m = t_s >= after_s, measurement_t_s >= after_s
+    nees_after = nees[ok][:, after]
+    undefined = float(np.mean(np.isnan(nees_after))) if nees_after.size else 0.0
     nees_mean = float(_nanmean(nees_k[after])) if after.any() else float("nan")
     nis_mean = float(_nanmean(nis_k[after_m])) if after_m.any() else float("nan")
     nees_bounds = chi2_mean_bounds(n_states, max(n_ok, 1))
@@ -206,6 +218,7 @@ def consistency_summary(
         nis_inside=bool(nis_bounds[0] <= nis_mean <= nis_bounds[1]),
         nees_fraction_inside=_fraction_inside(nees_k[after], nees_bounds),
         nis_fraction_inside=_fraction_inside(nis_k[after_m], nis_bounds),
+        nees_undefined_fraction=undefined,
     )
     return summary, {"nees_mean": nees_k, "nis_mean": nis_k}
 

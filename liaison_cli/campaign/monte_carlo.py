@@ -27,7 +27,15 @@ from liaison_cli.analysis.crlb import (
     posterior_crlb,
 )
 from liaison_cli.analysis.observability import ObservationArc, linearise_along_truth
-from liaison_cli.campaign.result import STATUS_OK, CampaignResult, CampaignSummary
+from liaison_cli.campaign.regions import describe_regions, region_warnings
+from liaison_cli.campaign.result import (
+    STATUS_OK,
+    CampaignResult,
+    CampaignSummary,
+    CampaignWarning,
+    MeasurementLoss,
+    ObservableAvailability,
+)
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError
@@ -271,19 +279,128 @@ def measurement_grid(setup: CampaignSetup) -> np.ndarray:
     return measurement_epochs(setup.duration_s, cadence)
 
 
-def availability(setup: CampaignSetup, t_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """Return ``(K, m)``: True where observable j is measured at epoch k (its cadence, tracking
-    windows and line of sight clear of every occulting body)."""
-    cols = []
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AvailabilityMasks:
+    """Why each observable is or is not measured at each epoch: ``(K, m)`` bool each.
+
+    ``scheduled``: on the observable's cadence; ``in_windows``: inside its tracking windows
+    (all epochs when it has none); ``line_of_sight``: clear of every occulting body;
+    ``closes``: both legs' margins at least the link's ``min_margin_db`` at the
+    inter-satellite distance (measurements.link_model ``Crosslink.closes``; always, for a
+    link without a budget or threshold).
+    """
+
+    scheduled: np.ndarray
+    in_windows: np.ndarray
+    line_of_sight: np.ndarray
+    closes: np.ndarray
+
+    @property
+    def measured(self) -> np.ndarray:
+        """``(K, m)``: True where the observable is simulated and filtered."""
+        return self.scheduled & self.in_windows & self.line_of_sight & self.closes
+
+
+def availability_masks(
+    setup: CampaignSetup, t_s: np.ndarray, truth: np.ndarray
+) -> AvailabilityMasks:
+    """Return the cadence, tracking-window, line-of-sight and link-closure masks ``(K, m)`` of
+    every observable at epochs ``t_s`` ``(K,)`` along ``truth`` ``(n_sc, K, 6)`` (m, m/s)."""
+    cols: dict[str, list[np.ndarray]] = {"scheduled": [], "windows": [], "los": [], "closes": []}
     for obs in setup.observables:
-        phase = np.mod(t_s + 1e-6, obs.cadence_s) < 1e-3
-        ok = phase & in_windows(t_s, obs.tracking_windows_s)
+        cols["scheduled"].append(np.mod(t_s + 1e-6, obs.cadence_s) < 1e-3)
+        cols["windows"].append(in_windows(t_s, obs.tracking_windows_s))
         ra = truth[obs.spec.initiator, :, :3]
         rb = truth[obs.spec.transponder, :, :3]
+        clear = np.ones(t_s.shape, dtype=bool)
         for centre, radius in obs.occulting_bodies:
-            ok &= line_of_sight_clear(ra, rb, centre, radius)
-        cols.append(ok)
-    return np.stack(cols, axis=-1)
+            clear &= line_of_sight_clear(ra, rb, centre, radius)
+        cols["los"].append(clear)
+        if obs.closes is None:
+            cols["closes"].append(np.ones(t_s.shape, dtype=bool))
+        else:
+            distance_m = np.linalg.norm(ra - rb, axis=-1)
+            cols["closes"].append(np.asarray(obs.closes(distance_m), dtype=bool))
+    stack = {key: np.stack(value, axis=-1) for key, value in cols.items()}
+    return AvailabilityMasks(
+        scheduled=stack["scheduled"],
+        in_windows=stack["windows"],
+        line_of_sight=stack["los"],
+        closes=stack["closes"],
+    )
+
+
+def availability(setup: CampaignSetup, t_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Return ``(K, m)``: True where observable j is measured at epoch k (its cadence, tracking
+    windows, line of sight clear of every occulting body, and the link closing)."""
+    return availability_masks(setup, t_s, truth).measured
+
+
+def _loss(
+    t_s: np.ndarray, scheduled: np.ndarray, holds: np.ndarray, removes: np.ndarray, cadence_s: float
+) -> MeasurementLoss:
+    """One cause's loss on one observable: ``removes`` the epochs it alone takes (counted),
+    ``holds`` where it holds (its runs), both among the ``scheduled`` epochs."""
+    t = t_s[scheduled]
+    on = holds[scheduled].astype(np.int8)
+    edges = np.diff(np.concatenate([[0], on, [0]]))
+    first, last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    n = int(np.count_nonzero(removes & scheduled))
+    return MeasurementLoss(
+        epochs=n,
+        lost_s=n * float(cadence_s),
+        intervals=int(first.size),
+        spans_s=tuple((float(t[a]), float(t[b])) for a, b in zip(first, last, strict=True)),
+    )
+
+
+def availability_summary(
+    setup: CampaignSetup, t_s: np.ndarray, masks: AvailabilityMasks
+) -> dict[str, ObservableAvailability]:
+    """Return, per observable, the epochs measured and those lost to each cause, in the order
+    tracking windows, occultation, link closure (:class:`~liaison_cli.campaign.result.
+    MeasurementLoss`)."""
+    out = {}
+    for j, obs in enumerate(setup.observables):
+        sched = masks.scheduled[:, j]
+        window = masks.in_windows[:, j]
+        clear = masks.line_of_sight[:, j]
+        closes = masks.closes[:, j]
+        out[obs.name] = ObservableAvailability(
+            observable=obs.name,
+            cadence_s=float(obs.cadence_s),
+            scheduled_epochs=int(np.count_nonzero(sched)),
+            measured_epochs=int(np.count_nonzero(masks.measured[:, j])),
+            tracking_windows=_loss(t_s, sched, ~window, ~window, obs.cadence_s),
+            occultation=_loss(t_s, sched, ~clear, window & ~clear, obs.cadence_s),
+            link_closure=_loss(t_s, sched, ~closes, window & clear & ~closes, obs.cadence_s),
+        )
+    return out
+
+
+def _no_measurement_error(setup: CampaignSetup, summary: dict[str, ObservableAvailability]):
+    """The InputError of a campaign without a single measurement, naming what removed them."""
+    parts = []
+    for name, a in summary.items():
+        if a.scheduled_epochs == 0:
+            parts.append(f"{name} has no epoch on its {a.cadence_s:g} s cadence")
+            continue
+        causes = [
+            f"{loss.epochs} {what}"
+            for loss, what in (
+                (a.tracking_windows, "outside its tracking windows"),
+                (a.occultation, "occulted"),
+                (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
+            )
+            if loss.epochs
+        ]
+        parts.append(f"{name}: of its {a.scheduled_epochs} epochs, " + ", ".join(causes))
+    days = setup.duration_s / 86400.0
+    return InputError(
+        f"no measurement over the arc ({days:g} days): " + "; ".join(parts) + ". A filter "
+        "without measurements only predicts: widen the tracking windows, remove occulting "
+        "bodies, lower the link's min_margin_db, or shorten the arc"
+    )
 
 
 def _sigma_per_epoch(setup: CampaignSetup, truth: np.ndarray) -> np.ndarray:
@@ -329,6 +446,10 @@ class CampaignInputs:
     seed: int
     parameters: tuple[ModelParameter, ...] = ()  # every realised one (model_parameters)
     true_parameters: np.ndarray | None = None  # (R, len(parameters))
+    #: observable name -> measurements taken and lost to each cause (availability_summary)
+    availability: dict[str, ObservableAvailability] = field(default_factory=dict)
+    #: regions left and impacts along the truth (campaign/regions.py)
+    warnings: tuple[CampaignWarning, ...] = ()
 
 
 def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> CampaignInputs:
@@ -336,6 +457,12 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
 
     Run ``i``'s random numbers come from ``SeedSequence(seed).spawn(n_runs)[i].spawn(3)``
     (initial error, noise, bias), so they do not depend on ``n_runs`` beyond ``i``.
+
+    Raises
+    ------
+    InputError
+        When no observable is measured at any epoch (tracking windows, occultation and link
+        closure together remove them all): the message says what removed them.
     """
     if n_runs < 1:
         raise InputError(f"n_runs must be >= 1, got {n_runs}")
@@ -355,7 +482,17 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         frame_rate_rad_s=1.0 / system.units.time_s,
     )
     sigma = _sigma_per_epoch(setup, truth[:, 1:])
-    avail = availability(setup, t_meas, truth[:, 1:])
+    masks = availability_masks(setup, t_meas, truth[:, 1:])
+    avail = masks.measured
+    measurement_record = availability_summary(setup, t_meas, masks)
+    if not avail.any():
+        raise _no_measurement_error(setup, measurement_record)
+    warnings = region_warnings(
+        system,
+        describe_regions(system, setup.spacecraft, setup.initial_states_si),
+        t_all,
+        truth,
+    )
 
     # filter state layout: states, then the estimated parameters; considered ones apart
     parameters = model_parameters(setup)
@@ -457,6 +594,8 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         seed=int(seed),
         parameters=parameters,
         true_parameters=true_parameters,
+        availability=measurement_record,
+        warnings=warnings,
     )
 
 
@@ -754,7 +893,7 @@ def summarise(
             inp.t_all, err[..., 6 * s : 6 * s + 6], sig[..., 6 * s : 6 * s + 6], after_s, req
         )
     consistency, _ = statistics.consistency_summary(
-        inp.t_all, inp.t_meas, nees, nis, err.shape[-1], after_s
+        inp.t_all, inp.t_meas, nees, nis, err.shape[-1], after_s, ok_runs=status == STATUS_OK
     )
     after = inp.t_all >= after_s
     bias_rms = {
@@ -772,4 +911,6 @@ def summarise(
         diverged_runs=int(np.sum(status != batch_filter.STATUS_OK)),
         filter_efficiency=efficiency,
         crlb_prior=crlb_prior.value if crlb is not None else "",
+        availability=dict(inp.availability),
+        warnings=tuple(inp.warnings),
     )

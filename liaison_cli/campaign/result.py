@@ -25,6 +25,91 @@ STATUS_NAMES = {
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class CampaignWarning:
+    """Something about a campaign's truth that makes its numbers answer another question than
+    the scenario asked (campaign/regions.py): data for the caller to print, never printed.
+
+    Attributes
+    ----------
+    spacecraft : str
+    kind : str
+        ``"leaves_region"`` (the truth leaves the region its initial state describes),
+        ``"impacts_moon"`` or ``"impacts_earth"`` (closer to the centre than the mean radius).
+    t_s : float
+        First epoch it happens, s since the scenario epoch.
+    day : float
+        The same in days (``t_s / 86400``).
+    distance_m : float
+        Distance from the region's centre (or the body's centre) at that epoch, m.
+    limit_m : float
+        The region's radius (or the body's mean radius), m.
+    message : str
+        One sentence for a user, with the day.
+    """
+
+    spacecraft: str
+    kind: str
+    t_s: float
+    day: float
+    distance_m: float
+    limit_m: float
+    message: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MeasurementLoss:
+    """The epochs of one observable that one cause removes (campaign.monte_carlo.availability).
+
+    Attributes
+    ----------
+    epochs : int
+        Epochs on the observable's cadence this cause removes and no earlier cause did (the
+        order: tracking windows, occultation, link closure), so that ``scheduled_epochs =
+        measured_epochs + `` the three ``epochs``.
+    lost_s : float
+        ``epochs`` times the cadence, s.
+    intervals : int
+        Contiguous runs of cadence epochs at which the cause holds (whether or not an
+        earlier cause also holds there).
+    spans_s : tuple[tuple[float, float], ...]
+        ``(first, last)`` epoch of each run, s since the scenario epoch.
+    """
+
+    epochs: int = 0
+    lost_s: float = 0.0
+    intervals: int = 0
+    spans_s: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ObservableAvailability:
+    """Where one observable's measurements went: taken, or lost to each cause.
+
+    Attributes
+    ----------
+    observable : str
+        e.g. ``"LUMIO-LPF.range"``.
+    cadence_s : float
+        Its cadence, s.
+    scheduled_epochs : int
+        Epochs on its cadence over the arc.
+    measured_epochs : int
+        Epochs at which it is simulated and filtered.
+    tracking_windows, occultation, link_closure : MeasurementLoss
+        Outside the tracking windows; line of sight blocked by an occulting body; the link
+        does not close (a leg's margin below ``links[i].min_margin_db``).
+    """
+
+    observable: str
+    cadence_s: float
+    scheduled_epochs: int
+    measured_epochs: int
+    tracking_windows: MeasurementLoss = field(default_factory=MeasurementLoss)
+    occultation: MeasurementLoss = field(default_factory=MeasurementLoss)
+    link_closure: MeasurementLoss = field(default_factory=MeasurementLoss)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class CampaignSummary:
     """The numbers of the paper's Monte Carlo table, and the consistency and bias checks."""
 
@@ -39,6 +124,11 @@ class CampaignSummary:
     filter_efficiency: dict[str, FilterEfficiency] = field(default_factory=dict)
     #: the covariance the bound starts from (campaign.monte_carlo.CrlbPrior value), or "".
     crlb_prior: str = ""
+    #: observable name -> its measurements taken and lost (tracking windows, occultation,
+    #: link closure); empty when not computed.
+    availability: dict[str, ObservableAvailability] = field(default_factory=dict)
+    #: regions left and impacts along the truth (campaign/regions.py), in time order.
+    warnings: tuple[CampaignWarning, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -123,3 +213,8 @@ class CampaignResult:
     @property
     def n_runs(self) -> int:
         return int(self.errors.shape[0])
+
+    @property
+    def warnings(self) -> tuple[CampaignWarning, ...]:
+        """Regions left and impacts along the truth (``summary.warnings``)."""
+        return self.summary.warnings
