@@ -54,6 +54,7 @@ TIME_LIMIT_S = 10.0
 MEM_LIMIT_BYTES = 1 << 30
 MAX_OUTPUT_CHARS = 64 * 1024
 MAX_LINE_CHARS = 4_000
+LARGE_FILE_BYTES = 100_000  # a scenario file is a few kB: beyond this a size limit may refuse it
 ECHO_CHARS = 2_000  # a run this long of a probe string in the output is an echo
 STARTUP_TIMEOUT_S = 180.0
 RUN_TIMEOUT_S = 60.0  # `liaison run --runs 2` on a short arc (a few s once the kernels are cached)
@@ -186,15 +187,25 @@ class Worker:
         return ""
 
     def evaluate(
-        self, data: bytes, args: Sequence[str] = ("validate", "{file}"), name: str = "case.yaml"
+        self,
+        data: bytes,
+        args: Sequence[str] = ("validate", "{file}"),
+        name: str = "case.yaml",
+        selftest: str | None = None,
     ) -> CaseResult:
-        """Run ``liaison ARGS`` (``{file}`` = the case file holding ``data``) in the worker."""
+        """Run ``liaison ARGS`` (``{file}`` = the case file holding ``data``) in the worker.
+
+        ``selftest`` makes the worker misbehave first (hang, allocate, abort: worker.py), to
+        check the bounds themselves."""
         if self.proc is None or self.proc.poll() is not None:
             self._kill()
             self._start()
+        request = {"data": data, "args": list(args), "name": name}
+        if selftest:
+            request["selftest"] = selftest
         t0 = time.monotonic()
         try:
-            self._write({"data": data, "args": list(args), "name": name})
+            self._write(request)
             reply = self._read(t0 + self.time_limit_s)
         except TimeoutError:
             with contextlib.suppress(ProcessLookupError):
@@ -229,11 +240,10 @@ _FRAME = re.compile(r'File "([^"]+)", line (\d+),? in (\S+)')
 
 
 def _short_file(filename: str) -> str:
-    for marker in ("/liaison_cli/", "/site-packages/", "/lib/python3"):
-        if marker in filename:
-            tail = filename.split(marker, 1)[1]
-            return ("liaison_cli/" + tail) if marker == "/liaison_cli/" else tail
-    return Path(filename).name
+    if "/liaison_cli/" in filename:
+        return "liaison_cli/" + filename.rsplit("/liaison_cli/", 1)[1]
+    m = re.search(r"/lib/python3\.\d+/(?:site-packages/)?(.*)$", filename)
+    return m.group(1) if m else Path(filename).name
 
 
 def location(frames: Sequence[tuple[str, int, str]]) -> str:
@@ -438,13 +448,26 @@ def _echoes(out: str, probe: str) -> bool:
     )
 
 
+def key_path_expected(mutant: Any) -> bool:
+    """Whether a rejection of ``mutant`` must name a key path: a structural or semantic change
+    of a well-formed file of scenario size.  Not for textual damage and YAML-level mutations
+    (refused before there are key paths), nor for a file of 100 kB or more (a file-size limit
+    is a refusal of the whole file)."""
+    return (
+        bool(mutant.paths)
+        and not mutant.yaml_level
+        and not mutant.textual
+        and len(mutant.data) < LARGE_FILE_BYTES
+    )
+
+
 def check_mutant(worker: Worker, mutant: Any) -> tuple[CaseResult, Verdict]:
     """Validate one :class:`~fuzz.mutators.Mutant` in the worker and judge it."""
     case = worker.evaluate(mutant.data)
     verdict = check_validate(
         case,
         probes=mutant.probes,
-        key_path_expected=bool(mutant.paths) and not mutant.yaml_level and not mutant.textual,
+        key_path_expected=key_path_expected(mutant),
         time_limit_s=worker.time_limit_s,
         mem_limit_bytes=worker.mem_limit_bytes,
     )
@@ -534,6 +557,7 @@ def run_cli(
     timeout_s: float = RUN_TIMEOUT_S,
     rss_limit_kb: int | None = None,
     address_space_bytes: int = 8 << 30,
+    program: Sequence[str] = ("-m", "liaison_cli"),
 ) -> RunResult:
     """Run ``python -m liaison_cli ARGS`` (the real entry point) with a time and RSS bound.
 
@@ -550,7 +574,7 @@ def run_cli(
     out_path, err_path = cwd / "run-stdout.txt", cwd / "run-stderr.txt"
     with open(out_path, "wb") as out, open(err_path, "wb") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "liaison_cli", *args],
+            [sys.executable, *program, *args],
             cwd=cwd,
             stdout=out,
             stderr=err,

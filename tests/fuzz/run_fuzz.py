@@ -189,9 +189,7 @@ def minimise(classes, failing, args, out: Path) -> None:
                 verdict = harness.check_validate(
                     case,
                     probes=mutant.probes,
-                    key_path_expected=bool(mutant.paths)
-                    and not mutant.yaml_level
-                    and not mutant.textual,
+                    key_path_expected=harness.key_path_expected(mutant),
                     time_limit_s=args.timeout,
                     mem_limit_bytes=args.mem_mb << 20,
                 )

@@ -69,6 +69,25 @@ def _bounded(text: str) -> str:
     return text if len(text) <= MAX_STREAM else text[: MAX_STREAM - 4096] + text[-4096:]
 
 
+def _selftest(kind: str) -> None:
+    """Misbehaviours to check the harness itself with (tests/fuzz/test_harness.py)."""
+    if kind == "hang":  # a Python loop
+        while True:
+            pass
+    if kind == "hang_c":  # a loop inside C (the regex engine): signal handlers never run
+        re.match(r"(a+)+$", "a" * 64 + "b")
+    if kind == "alloc":  # one 2 GiB allocation
+        bytearray(2 << 30)
+    if kind == "grow":  # touched memory, 64 MiB at a time
+        chunks = []
+        while True:
+            chunks.append(bytearray(64 << 20))
+    if kind == "abort":
+        os.abort()
+    if kind == "raise":
+        raise RuntimeError("selftest")
+
+
 def _run_case(runner, app, workdir: Path, request: dict, can_reset_peak: bool) -> dict:
     path = workdir / request.get("name", "case.yaml")
     path.write_bytes(request["data"])
@@ -82,6 +101,8 @@ def _run_case(runner, app, workdir: Path, request: dict, can_reset_peak: bool) -
     # A fresh warnings state per case (what a new process shows), recorded instead of printed.
     with warnings.catch_warnings(record=True) as caught:
         try:
+            if "selftest" in request:
+                _selftest(request["selftest"])
             result = runner.invoke(app, args, catch_exceptions=True)
         except BaseException as exc:
             outer = exc
