@@ -100,6 +100,8 @@ def run(
     else:
         console.print_table(_summary_table(result))
         _print_footer(result, path, figures)
+    for warning in getattr(result.summary, "warnings", None) or ():  # stderr, also with --json
+        console.print_warning(warning.message)
     diverged = result.summary.diverged_runs
     if diverged:
         console.print_error(
@@ -163,9 +165,61 @@ def _json_summary(result: CampaignResult | CampaignOverview) -> dict:
             for name, e in s.filter_efficiency.items()
         },
         "crlb_prior": s.crlb_prior or None,
+        "availability": {
+            name: {
+                "cadence_s": a.cadence_s,
+                "scheduled_epochs": a.scheduled_epochs,
+                "measured_epochs": a.measured_epochs,
+                "lost": {
+                    cause: {
+                        "epochs": loss.epochs,
+                        "lost_s": loss.lost_s,
+                        "intervals": loss.intervals,
+                    }
+                    for cause, loss in _losses(a)
+                },
+            }
+            for name, a in (getattr(s, "availability", None) or {}).items()
+        },
+        "warnings": [
+            {"spacecraft": w.spacecraft, "kind": w.kind, "day": w.day, "message": w.message}
+            for w in (getattr(s, "warnings", None) or ())
+        ],
         "diverged_runs": s.diverged_runs,
         "elapsed_s": result.elapsed_s,
     }
+
+
+#: The causes of lost measurements, in the order they are attributed (MeasurementLoss).
+_CAUSES = (
+    ("tracking_windows", "outside the tracking windows"),
+    ("occultation", "occulted"),
+    ("link_closure", "link not closing"),
+)
+
+
+def _losses(a) -> list[tuple[str, object]]:
+    return [(cause, getattr(a, cause)) for cause, _ in _CAUSES]
+
+
+def _span(seconds: float) -> str:
+    return f"{seconds / 3600.0:.3g} h" if seconds < 2 * 86400.0 else f"{seconds / 86400.0:.3g} d"
+
+
+def _print_availability(result: CampaignResult) -> None:
+    """A line per observable that lost measurements: to which cause, how many, how long."""
+    for name, a in (getattr(result.summary, "availability", None) or {}).items():
+        lost = [
+            f"{label} {loss.epochs} ({_span(loss.lost_s)} in {loss.intervals} "
+            f"interval{'s' if loss.intervals != 1 else ''})"
+            for (cause, label), (_, loss) in zip(_CAUSES, _losses(a), strict=True)
+            if loss.epochs
+        ]
+        if lost:
+            console.print_note(
+                f"{name}: {a.measured_epochs} of {a.scheduled_epochs} epochs measured; lost: "
+                + "; ".join(lost)
+            )
 
 
 def _finite(value: float) -> float | None:
@@ -231,6 +285,7 @@ def _print_footer(result: CampaignResult, path: Path, figures: list[Path]) -> No
             f"filter efficiency after day {s.after_day:g} (RMS error / posterior CRLB, "
             f"{s.crlb_prior} prior; 1 is efficient, ± Monte Carlo 1σ): {ratios}"
         )
+    _print_availability(result)
     console.print_note(
         f"diverged runs: {s.diverged_runs} of {result.n_runs}; seed {result.seed}; "
         f"{result.elapsed_s:.2f} s; results: {path}"

@@ -209,3 +209,25 @@ def test_killed_run_leaves_no_partial_results_file(tmp_path):
     proc.wait(timeout=60)
     assert proc.returncode != 0
     assert list(tmp_path.glob("killed*")) == []
+
+
+@pytest.mark.slow
+def test_a_long_arc_warns_when_lumio_leaves_the_halo_and_counts_the_link_outage(tmp_path):
+    """Issue 10: on a 90-day arc LUMIO leaves the halo (1.9 million km from the Earth) and the
+    margin falls to -23.7 dB while every measurement was still taken, without a word. Now the
+    link measures only while it closes, the lost epochs are counted, and the escape is warned
+    about with its day (campaign/regions.py gives the rule)."""
+    path = short(tmp_path, hours=40 * 24.0, runs=2)
+    path.write_text(path.read_text().replace("after_day: 20.0 ", "after_day: 6 "))
+    out = tmp_path / "long.h5"
+    result = runner.invoke(app, ["run", str(path), "-o", str(out), "--no-plots", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    (warning,) = [w for w in data["warnings"] if w["spacecraft"] == "LUMIO"]
+    assert warning["kind"] == "leaves_region" and 20.0 < warning["day"] < 40.0
+    assert "warning: LUMIO leaves" in result.stderr
+    availability = data["availability"]["LUMIO-LPF.range"]
+    lost = availability["lost"]
+    assert lost["link_closure"]["epochs"] > 0 and lost["occultation"]["epochs"] > 0
+    total = availability["measured_epochs"] + sum(loss["epochs"] for loss in lost.values())
+    assert total == availability["scheduled_epochs"] == 40 * 1440
