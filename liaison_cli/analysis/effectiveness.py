@@ -222,15 +222,24 @@ def recommend_tracking_windows(
         else:
             stops = starts + budget_s
         C = starts.size
-        Pc = np.broadcast_to(P, (C, n, n)).copy()
+        # Until the day's first available measurement every candidate holds the same
+        # covariance: propagate one (a day without any, e.g. the link not closing, is all
+        # prefix), then the batch of candidates.
+        measured_k = ks[arc.available[ks].any(axis=1)]
+        first_measured = measured_k[0] if measured_k.size else ks[-1] + 1
+        Pc = P[None].copy()
         P_free = P.copy()
         for k in ks:
+            if k == first_measured:
+                Pc = np.broadcast_to(Pc, (C, n, n)).copy()
             Pc = _congruence(Phi[k], Pc)
             P_free = Phi[k] @ P_free @ Phi[k].T
             if Q is not None:
                 Qk = Q[k] if Q.ndim == 3 else Q
                 Pc += Qk
                 P_free += Qk
+            if k < first_measured:
+                continue
             inside = np.flatnonzero((t_meas[k] > starts) & (t_meas[k] <= stops + 1e-9))
             if inside.size == 0:
                 continue
@@ -244,7 +253,7 @@ def recommend_tracking_windows(
                 A = eye - gain[:, :, None] * h[None, None, :]
                 Pi = A @ Pi @ np.swapaxes(A, -1, -2) + r * gain[:, :, None] * gain[:, None, :]
             Pc[inside] = Pi
-        Pc = 0.5 * (Pc + np.swapaxes(Pc, -1, -2))
+        Pc = np.broadcast_to(0.5 * (Pc + np.swapaxes(Pc, -1, -2)), (C, n, n))
         free = np.diag(P_free)[:n_dyn]
         score = np.mean(
             _reduction(np.diagonal(Pc, axis1=-2, axis2=-1)[:, :n_dyn], free[None]), axis=1

@@ -366,14 +366,18 @@ def transitions_from(arc: ObservationArc, index: int) -> np.ndarray:
     """Return ``Phi(t_k, t_index)`` for every arc epoch, ``(n_spacecraft, K + 1, 6, 6)``, SI.
 
     Forward (``k > index``) a product of the step transitions, backward a product of their
-    SVD pseudo-inverses (a step of one measurement interval is far from singular; no
-    transition over the arc is inverted).
+    SVD pseudo-inverses, taken in the model's units (a step of one measurement interval is
+    far from singular there; in SI its columns differ by the time unit squared); no
+    transition over the arc is inverted.
     """
     K = arc.t_s.size - 1
     if not 0 <= index <= K:
         raise InputError(f"index must be an epoch of the arc, 0 to {K}, got {index}")
     steps = np.ascontiguousarray(arc.steps)
-    inverse = np.ascontiguousarray(np.linalg.pinv(steps[:, :index])) if index else steps[:, :0]
+    inverse = steps[:, :0]
+    if index:  # pseudo-inverted in the model's units: in SI the columns differ by T^2
+        nd = arc.units.stm_from_si(steps[:, :index])
+        inverse = np.ascontiguousarray(arc.units.stm_to_si(np.linalg.pinv(nd)))
     out = np.empty((steps.shape[0], K + 1, 6, 6))
     _chain_kernel(steps, inverse, index, out)
     return out

@@ -9,7 +9,7 @@ defines each quantity.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from liaison_cli.analysis.crlb import CrlbResult, posterior_crlb
 from liaison_cli.analysis.effectiveness import (
@@ -32,6 +32,7 @@ from liaison_cli.campaign.monte_carlo import (
     observation_arc,
     prepare_campaign,
 )
+from liaison_cli.campaign.result import CampaignWarning, ObservableAvailability
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -57,6 +58,11 @@ class ObservabilityStudy:
         Observation effectiveness of the continuous-tracking recursion.
     tracking : TrackingPlan | None
         Recommended daily windows, when a tracking budget was given.
+    availability : dict[str, ObservableAvailability]
+        Per observable, the measurements taken and lost to tracking windows, occultation and
+        link closure (campaign.monte_carlo.availability_summary).
+    warnings : tuple[CampaignWarning, ...]
+        Regions left and impacts along the truth (campaign/regions.py).
     """
 
     scenario_name: str
@@ -72,6 +78,8 @@ class ObservabilityStudy:
     crlb_prior: CrlbPrior
     effectiveness: ObservationEffectiveness
     tracking: TrackingPlan | None
+    availability: dict[str, ObservableAvailability] = field(default_factory=dict)
+    warnings: tuple[CampaignWarning, ...] = ()
 
 
 def study_observability(
@@ -102,6 +110,11 @@ def study_observability(
     crlb_prior
         Start of the bound: the filter's a-priori covariance (default: the effectiveness is
         then that of the filter's own covariance) or the Monte Carlo initial-error one.
+
+    Raises
+    ------
+    InputError
+        When no observable is measured at any epoch (campaign.monte_carlo.prepare_campaign).
     """
     # One run: the truth, sigmas and availability; its simulated noise is not used.
     inputs = prepare_campaign(setup, n_runs=1, seed=setup.monte_carlo.seed)
@@ -149,4 +162,6 @@ def study_observability(
         crlb_prior=crlb_prior,
         effectiveness=observation_effectiveness(crlb, arc.n_states),
         tracking=tracking,
+        availability=dict(inputs.availability),
+        warnings=tuple(inputs.warnings),
     )

@@ -11,9 +11,9 @@ Moon), and a navigation campaign along such a truth answers a question nobody as
    primary of radius ``2 r_a``. The Earth's tide leaves the semi-major axis of a lunar orbit
    without secular change (the averaged third-body problem, Lidov-Kozai), so ``r = a (1 + e)``
    stays below ``2 a <= 2 r_a``: an orbit farther out is no longer that orbit.
-2. **Libration-point orbit.** Otherwise, within ``2 gamma`` of L1 or L2 (gamma the point's
-   distance to the Moon): the ball about that point of radius ``4 r_0``, ``r_0`` the initial
-   distance to it. Along every halo of the L1 and L2 families the farthest distance to the
+2. **Libration-point orbit.** Otherwise, within ``2 gamma`` of the nearer of L1 and L2
+   (gamma the point's distance to the Moon): the ball about that point of radius ``4 r_0``,
+   ``r_0`` the initial distance to it. Along every halo of the L1 and L2 families the farthest distance to the
    point is at most 3.4 times the nearest (the small halos near the planar Lyapunov
    bifurcation; near-rectilinear ones 1.8), so a halo started at any phase stays inside.
 3. Otherwise no region (a transfer, a distant retrograde orbit): only impacts are checked.
@@ -179,7 +179,9 @@ def _region_of(system, name, state, points, gamma, primaries, to_point) -> Regio
                 ),
             )
     distance = np.linalg.norm(points - state[:3], axis=1)
-    i = int(np.argmin(distance / gamma))
+    # the nearer point; near the Moon that is L1 up to (gamma_2 - gamma_1) / 2 = 3,250 km
+    # beyond its x, which keeps the perilune of an L1 near-rectilinear halo with L1
+    i = int(np.argmin(distance))
     if distance[i] < LIBRATION_NEIGHBOURHOOD_GAMMAS * gamma[i]:
         r0 = float(distance[i])
         radius = LIBRATION_REGION_FACTOR * r0

@@ -7,6 +7,11 @@ axis, log scales where errors span decades, sized for a laptop screen (11 x 6 in
 
 State layout (``CampaignResult.state_names``): six states per spacecraft, x, y, z (m) then vx,
 vy, vz (m/s), in the Earth-Moon rotating frame, then the estimated parameters (biases).
+
+Long arcs: every statistic is computed on all epochs, but a time series of more than
+``MAX_PLOT_POINTS`` epochs is drawn at every j-th epoch (and the last), and the figure's title
+says so ("every 27th of 525,601 epochs drawn"): a year at 60 s would otherwise send half a
+million points per line to the renderer for a 1320-pixel-wide figure.
 """
 
 from __future__ import annotations
@@ -30,8 +35,39 @@ _AXES = ("x", "y", "z")
 _BLOCKS = ((slice(0, 3), 1.0, "m", "position"), (slice(3, 6), 1e3, "mm/s", "velocity"))
 
 
+#: Most epochs of one time series drawn; more are drawn at every j-th epoch (module docstring).
+MAX_PLOT_POINTS = 20_000
+
+
 def _figure() -> Figure:
     return Figure(figsize=FIGSIZE_IN, layout="constrained")
+
+
+def plot_stride(n_epochs: int, max_points: int | None = None) -> int:
+    """Return ``j``: draw every j-th of ``n_epochs`` epochs so that at most about
+    ``max_points`` (default ``MAX_PLOT_POINTS``) are drawn (1 when they all fit)."""
+    limit = MAX_PLOT_POINTS if max_points is None else max_points
+    return max(1, -(-int(n_epochs) // int(limit)))
+
+
+def _drawn(n_epochs: int, stride: int) -> np.ndarray:
+    """Indices drawn: every ``stride``-th epoch, and the last."""
+    idx = np.arange(0, n_epochs, stride)
+    if n_epochs and idx[-1] != n_epochs - 1:
+        idx = np.append(idx, n_epochs - 1)
+    return idx
+
+
+def _stride_note(n_epochs: int, stride: int) -> str:
+    """The title suffix of a decimated figure ("" when every epoch is drawn)."""
+    if stride == 1:
+        return ""
+    return f" (every {_ordinal(stride)} of {n_epochs:,} epochs drawn)"
+
+
+def _ordinal(n: int) -> str:
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def _days(t_s: np.ndarray) -> np.ndarray:
@@ -52,10 +88,12 @@ def plot_rms_error_and_sigma(result: CampaignResult) -> Figure:
     """
     fig = _figure()
     axes = fig.subplots(2, len(result.spacecraft), sharex=True, squeeze=False)
-    t_day = _days(result.t_s)
+    stride = plot_stride(len(result.t_s))
+    idx = _drawn(len(result.t_s), stride)
+    t_day = _days(result.t_s[idx])
     for s, name in enumerate(result.spacecraft):
-        e = result.errors[..., 6 * s : 6 * s + 6]
-        sig = result.sigmas[..., 6 * s : 6 * s + 6]
+        e = result.errors[:, idx, 6 * s : 6 * s + 6]
+        sig = result.sigmas[:, idx, 6 * s : 6 * s + 6]
         for row, (sl, scale, unit, label) in enumerate(_BLOCKS):
             ax = axes[row, s]
             ax.semilogy(t_day, rms_over_runs(e[..., sl]) * scale, label="RMS error")
@@ -66,7 +104,10 @@ def plot_rms_error_and_sigma(result: CampaignResult) -> Figure:
                 ax.set_xlabel("time [days]")
             if row == 0 and s == 0:
                 ax.legend()
-    fig.suptitle(f"{result.scenario_name}: {result.n_runs}-run Monte Carlo, 3-D RMS over runs")
+    fig.suptitle(
+        f"{result.scenario_name}: {result.n_runs}-run Monte Carlo, 3-D RMS over runs"
+        + _stride_note(len(result.t_s), stride)
+    )
     return fig
 
 
@@ -84,8 +125,11 @@ def plot_trajectories(result: CampaignResult, *, moon_x_m: float | None = None) 
     fig = _figure()
     panels = fig.subplots(1, 3)
     scale = 1e-6  # m -> 1000 km
+    n_epochs = result.truth_states.shape[1]
+    stride = plot_stride(n_epochs)
+    idx = _drawn(n_epochs, stride)
     for s, name in enumerate(result.spacecraft):
-        r = result.truth_states[s, :, :3] * scale
+        r = result.truth_states[s, idx, :3] * scale
         for ax, (a, b) in zip(panels, ((0, 1), (0, 2), (1, 2)), strict=True):
             (line,) = ax.plot(r[:, a], r[:, b], label=name, lw=1.2)
             ax.plot(r[0, a], r[0, b], "o", color=line.get_color(), ms=5)
@@ -101,7 +145,7 @@ def plot_trajectories(result: CampaignResult, *, moon_x_m: float | None = None) 
     days = float(result.t_s[-1]) / _DAY_S
     fig.suptitle(
         f"Reference trajectories over {days:g} days, Earth-Moon rotating frame (barycentric); "
-        "dots: initial states"
+        "dots: initial states" + _stride_note(n_epochs, stride)
     )
     return fig
 
@@ -135,11 +179,13 @@ def plot_estimation_error(
     run = first_ok_run(result) if run is None else run
     fig = _figure()
     axes = fig.subplots(3, 2, sharex=True)
-    t_day = _days(result.t_s)
+    stride = plot_stride(len(result.t_s))
+    idx = _drawn(len(result.t_s), stride)
+    t_day = _days(result.t_s[idx])
     for col, (sl, scale, unit, label) in enumerate(_BLOCKS):
         block = slice(6 * s + sl.start, 6 * s + sl.stop)
-        e = np.abs(result.errors[run, :, block]) * scale
-        sig3 = 3.0 * result.sigmas[run, :, block] * scale
+        e = np.abs(result.errors[run, idx, block]) * scale
+        sig3 = 3.0 * result.sigmas[run, idx, block] * scale
         for row in range(3):
             ax = axes[row, col]
             ax.semilogy(t_day, e[:, row], lw=0.9, color="C0", label="|error|")
@@ -158,7 +204,7 @@ def plot_estimation_error(
     axes[0, 0].legend(loc="upper right")
     fig.suptitle(
         f"{result.scenario_name}: run {run}, estimation error magnitude and 3σ envelope, "
-        f"{spacecraft} (rotating frame)"
+        f"{spacecraft} (rotating frame)" + _stride_note(len(result.t_s), stride)
     )
     return fig
 
@@ -183,10 +229,12 @@ def plot_bias_estimation(result: CampaignResult, *, run: int | None = None) -> F
     run = first_ok_run(result) if run is None else run
     fig = _figure()
     axes = fig.subplots(2, len(params), sharex=True, squeeze=False)
-    t_day = _days(result.t_s)
+    stride = plot_stride(len(result.t_s))
+    idx = _drawn(len(result.t_s), stride)
+    t_day = _days(result.t_s[idx])
     for col, p in enumerate(params):
         name, unit = result.state_names[p], result.state_units[p]
-        e, sig = result.errors[:, :, p], result.sigmas[:, :, p]
+        e, sig = result.errors[:, idx, p], result.sigmas[:, idx, p]
         ax = axes[0, col]
         ax.plot(t_day, e[run], lw=1.0, label=f"run {run} error")
         ax.plot(t_day, 3 * sig[run], "--", color="C3", lw=1.0, label="±3σ")
@@ -209,7 +257,10 @@ def plot_bias_estimation(result: CampaignResult, *, run: int | None = None) -> F
         ax.set_xlabel("time [days]")
         ax.legend(loc="upper right")
         _finish_time_axis(ax, result.t_s)
-    fig.suptitle(f"{result.scenario_name}: bias estimation error ({result.n_runs} runs)")
+    fig.suptitle(
+        f"{result.scenario_name}: bias estimation error ({result.n_runs} runs)"
+        + _stride_note(len(result.t_s), stride)
+    )
     return fig
 
 
@@ -226,8 +277,12 @@ def plot_case_comparison(results: Mapping[str, CampaignResult], *, title: str) -
     fig = _figure()
     axes = fig.subplots(2, len(names), sharex=True, squeeze=False)
     t_end = max(float(r.t_s[-1]) for r in results.values())
+    strides = []
     for c, (case, result) in enumerate(results.items()):
-        t_day = _days(result.t_s)
+        stride = plot_stride(len(result.t_s))
+        strides.append((len(result.t_s), stride))
+        idx = _drawn(len(result.t_s), stride)
+        t_day = _days(result.t_s[idx])
         for col, name in enumerate(names):
             if name not in result.spacecraft:
                 continue
@@ -238,14 +293,14 @@ def plot_case_comparison(results: Mapping[str, CampaignResult], *, title: str) -
                 color = f"C{c % 10}"
                 ax.semilogy(
                     t_day,
-                    rms_over_runs(result.errors[..., block]) * scale,
+                    rms_over_runs(result.errors[:, idx, block]) * scale,
                     color=color,
                     lw=1.2,
                     label=case,
                 )
                 ax.semilogy(
                     t_day,
-                    rms_over_runs(result.sigmas[..., block]) * scale,
+                    rms_over_runs(result.sigmas[:, idx, block]) * scale,
                     ":",
                     color=color,
                     lw=1.0,
@@ -257,7 +312,7 @@ def plot_case_comparison(results: Mapping[str, CampaignResult], *, title: str) -
     for ax in axes[-1]:
         ax.set_xlabel("time [days]")
     axes[0, 0].legend(loc="upper right", title="solid: RMS error\ndotted: RMS 1σ")
-    fig.suptitle(title)
+    fig.suptitle(title + _stride_note(*max(strides, key=lambda x: x[1])) if strides else title)
     return fig
 
 
@@ -270,6 +325,7 @@ def plot_consistency(result: CampaignResult) -> Figure:
     A consistent filter stays inside about 95 % of the time.
     """
     after_s = result.summary.after_day * _DAY_S
+    ok = np.asarray(result.status) == STATUS_OK
     summary, series = consistency_summary(
         result.t_s,
         result.measurement_t_s,
@@ -277,13 +333,17 @@ def plot_consistency(result: CampaignResult) -> Figure:
         result.nis,
         len(result.state_names),
         after_s,
+        ok_runs=ok,
     )
-    ok = np.all(np.isfinite(result.nees), axis=1)
     n_ok = max(int(ok.sum()), 1)
     fig = _figure()
     ax_nees, ax_nis = fig.subplots(2, 1, sharex=True)
     n = len(result.state_names)
-    ax_nees.semilogy(_days(result.t_s), series["nees_mean"], lw=1.0, label="mean over runs")
+    stride = plot_stride(len(result.t_s))
+    idx = _drawn(len(result.t_s), stride)
+    ax_nees.semilogy(
+        _days(result.t_s[idx]), series["nees_mean"][idx], lw=1.0, label="mean over runs"
+    )
     lo, hi = chi2_mean_bounds(n, n_ok)
     ax_nees.axhspan(lo, hi, color="C2", alpha=0.2, label=f"95 % bounds ({lo:.3g}-{hi:.3g})")
     ax_nees.axhline(n, color="C2", lw=0.8)
@@ -292,8 +352,10 @@ def plot_consistency(result: CampaignResult) -> Figure:
     count = np.sum(np.isfinite(result.nis[ok]), axis=(0, 2))
     m_per_run = np.maximum(np.round(count / n_ok), 1)
     per_epoch = series["nis_mean"]
-    t_meas = _days(result.measurement_t_s)
-    ax_nis.semilogy(t_meas, per_epoch, ".", ms=1.5, alpha=0.6, label="mean over runs")
+    stride_m = plot_stride(len(result.measurement_t_s))
+    idx_m = _drawn(len(result.measurement_t_s), stride_m)
+    t_meas = _days(result.measurement_t_s[idx_m])
+    ax_nis.semilogy(t_meas, per_epoch[idx_m], ".", ms=1.5, alpha=0.6, label="mean over runs")
     lo_nis, hi_nis = zip(
         *(chi2_mean_bounds(1, int(n_ok * m)) for m in np.unique(m_per_run)), strict=True
     )
@@ -307,11 +369,17 @@ def plot_consistency(result: CampaignResult) -> Figure:
     ax_nis.legend(loc="upper right")
     for ax in (ax_nees, ax_nis):
         _finish_time_axis(ax, result.t_s)
+    drawn = ""
+    if stride > 1 or stride_m > 1:
+        drawn = (
+            f"\nNEES{_stride_note(len(result.t_s), stride) or ' (every epoch drawn)'}, "
+            f"NIS{_stride_note(len(result.measurement_t_s), stride_m) or ' (every epoch drawn)'}"
+        )
     fig.suptitle(
         f"{result.scenario_name}: consistency over {n_ok} runs; after day "
         f"{result.summary.after_day:g}: NEES {summary.nees_mean:.3g} "
         f"({'inside' if summary.nees_inside else 'outside'}), NIS {summary.nis_mean:.3g} "
-        f"({'inside' if summary.nis_inside else 'outside'})"
+        f"({'inside' if summary.nis_inside else 'outside'})" + drawn
     )
     return fig
 
@@ -333,17 +401,18 @@ def plot_filter_efficiency(result: CampaignResult) -> Figure:
         raise ValueError("the results hold no Cramér-Rao bound (estimation/crlb_sigmas)")
     fig = _figure()
     axes = fig.subplots(2, len(result.spacecraft), sharex=True, squeeze=False)
-    t_day = _days(result.t_s)
+    stride = plot_stride(len(result.t_s))
+    idx = _drawn(len(result.t_s), stride)
+    t_day = _days(result.t_s[idx])
     efficiency = getattr(result.summary, "filter_efficiency", {}) or {}
     for s, name in enumerate(result.spacecraft):
         for row, (sl, scale, unit, label) in enumerate(_BLOCKS):
             block = slice(6 * s + sl.start, 6 * s + sl.stop)
             ax = axes[row, s]
-            ax.semilogy(t_day, rms_over_runs(result.errors[..., block]) * scale, label="RMS error")
-            ax.semilogy(
-                t_day, rms_over_runs(result.sigmas[..., block]) * scale, "--", label="filter RMS 1σ"
-            )
-            crlb = np.sqrt(np.sum(np.asarray(bound)[:, block] ** 2, axis=-1)) * scale
+            e, sig = result.errors[:, idx, block], result.sigmas[:, idx, block]
+            ax.semilogy(t_day, rms_over_runs(e) * scale, label="RMS error")
+            ax.semilogy(t_day, rms_over_runs(sig) * scale, "--", label="filter RMS 1σ")
+            crlb = np.sqrt(np.sum(np.asarray(bound)[idx, block] ** 2, axis=-1)) * scale
             ax.semilogy(t_day, crlb, "k:", lw=1.5, label="CRLB 1σ")
             ax.set_ylabel(f"{name} {label} [{unit}]")
             _finish_time_axis(ax, result.t_s)
@@ -356,7 +425,10 @@ def plot_filter_efficiency(result: CampaignResult) -> Figure:
             if row == 1:
                 ax.set_xlabel("time [days]")
     axes[0, 0].legend(loc="upper right")
-    fig.suptitle(f"{result.scenario_name}: filter efficiency against the posterior CRLB")
+    fig.suptitle(
+        f"{result.scenario_name}: filter efficiency against the posterior CRLB"
+        + _stride_note(len(result.t_s), stride)
+    )
     return fig
 
 
@@ -390,7 +462,10 @@ def plot_observation_effectiveness(
     cumulative = np.asarray(cumulative, dtype=float)
     fig = _figure()
     axes = fig.subplots(len(spacecraft), 1, sharex=True, squeeze=False)[:, 0]
-    t_day = _days(t_s)
+    stride = plot_stride(len(t_s))
+    idx = _drawn(len(t_s), stride)
+    t_day = _days(np.asarray(t_s)[idx])
+    instantaneous, cumulative = instantaneous[:, idx], cumulative[:, idx]
     for s, name in enumerate(spacecraft):
         ax = axes[s]
         measured = instantaneous[s] > 0  # 0: no measurement at that epoch
@@ -413,7 +488,10 @@ def plot_observation_effectiveness(
         _finish_time_axis(ax, t_s)
         ax.legend(loc="lower left")
     axes[-1].set_xlabel("time [days]")
-    fig.suptitle(title or "Observation effectiveness on the position states")
+    fig.suptitle(
+        (title or "Observation effectiveness on the position states")
+        + _stride_note(len(t_s), stride)
+    )
     return fig
 
 
@@ -440,6 +518,7 @@ def save_figures(figures: dict[str, Figure], directory: Path, *, dpi: int = DPI)
 __all__ = [
     "DPI",
     "FIGSIZE_IN",
+    "MAX_PLOT_POINTS",
     "estimated_parameters",
     "first_ok_run",
     "plot_bias_estimation",
@@ -449,6 +528,7 @@ __all__ = [
     "plot_filter_efficiency",
     "plot_observation_effectiveness",
     "plot_rms_error_and_sigma",
+    "plot_stride",
     "plot_trajectories",
     "save_figures",
     "standard_figures",

@@ -382,7 +382,49 @@ def _summary_tables(result: CampaignResult, level: str = "##") -> list[str]:
                 f"| {_fmt(e.position_bound_after_m, 1.0, 'm')} "
                 f"| {_fmt(e.velocity_bound_after_m_s, 1e3, 'mm/s')} |"
             )
+    return [*lines, "", *_measurement_lines(s), *_warning_lines(s)]
+
+
+def _span(start_s: float, stop_s: float) -> str:
+    return f"day {start_s / 86400.0:.2f}-{stop_s / 86400.0:.2f}"
+
+
+def _measurement_lines(summary) -> list[str]:
+    """Where each observable's measurements went (summary.availability; absent from files
+    that do not store it)."""
+    availability = getattr(summary, "availability", None) or {}
+    if not availability:
+        return []
+    lines = [
+        "Measurements taken and lost (each epoch counted under the first cause: tracking "
+        "windows, then occultation, then link closure):",
+        "",
+        "| observable | epochs | measured | outside windows | occulted | link not closing "
+        "| closure outages |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, a in availability.items():
+        closure = a.link_closure
+        spans = ", ".join(_span(*span) for span in closure.spans_s[:5])
+        if len(closure.spans_s) > 5:
+            spans += f", ... ({len(closure.spans_s)} in all)"
+        lines.append(
+            f"| {name} | {a.scheduled_epochs} | {a.measured_epochs} "
+            f"| {a.tracking_windows.epochs} | {a.occultation.epochs} "
+            f"({a.occultation.intervals} intervals) | {closure.epochs} "
+            f"({closure.lost_s / 86400.0:.2f} days) | {closure.intervals}"
+            f"{': ' + spans if spans else ''} |"
+        )
     return [*lines, ""]
+
+
+def _warning_lines(summary) -> list[str]:
+    """The campaign's warnings (summary.warnings): regions left, impacts."""
+    warnings = getattr(summary, "warnings", None) or ()
+    if not warnings:
+        return []
+    lines = ["**Warnings** (docs/design/long-arcs.md gives the rule):", ""]
+    return [*lines, *(f"- {w.message}." for w in warnings), ""]
 
 
 def _sweep_cases_table(sweep: StoredSweep) -> list[str]:
