@@ -18,7 +18,7 @@ docs/design/observability.md gives the derivation and the cost (about 1 s for 20
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numba
@@ -26,6 +26,7 @@ import numpy as np
 
 from liaison_cli.analysis.observability import ObservationArc
 from liaison_cli.analysis.statistics import arc_rms
+from liaison_cli.errors import InputError
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -104,12 +105,48 @@ def covariance_recursion(
     the information update ``J <- J + h^T r^-1 h`` of the bound.
     """
     Phi = np.asarray(transitions, dtype=float)
+    if Phi.ndim != 3 or Phi.shape[-1] != Phi.shape[-2]:
+        raise InputError(f"transitions must be (K, n, n), got {Phi.shape}")
+    return _recursion(
+        lambda lo, hi: Phi[lo:hi],
+        Phi.shape[0],
+        Phi.shape[-1],
+        partials,
+        noise_variance,
+        initial_covariance,
+        process_noise,
+        measured=measured,
+        t_s=t_s,
+        state_names=state_names,
+    )
+
+
+#: Epochs per call of the recursion kernel: the scaled transitions of one chunk (18 MB for
+#: 12 states) are all that is held besides the result.
+_RECURSION_CHUNK = 16_384
+
+
+def _recursion(
+    transition_chunk: Callable[[int, int], np.ndarray],
+    K: int,
+    n: int,
+    partials: np.ndarray,
+    noise_variance: np.ndarray,
+    initial_covariance: np.ndarray,
+    process_noise: np.ndarray | None,
+    *,
+    measured: np.ndarray | None,
+    t_s: np.ndarray | None,
+    state_names: Sequence[str] | None,
+) -> CrlbResult:
+    """:func:`covariance_recursion` with the transitions of epochs ``lo..hi-1`` given by
+    ``transition_chunk(lo, hi)`` ``(hi - lo, n, n)``, so that no ``(K, n, n)`` copy of them
+    is ever made (a year at 60 s: 600 MB each)."""
     H = np.asarray(partials, dtype=float)
     var = np.asarray(noise_variance, dtype=float)
-    K, n = Phi.shape[0], Phi.shape[-1]
     if H.shape[0] != K or H.shape[-1] != n or var.shape != H.shape[:2]:
-        raise ValueError(
-            f"shapes disagree: transitions {Phi.shape}, partials {H.shape}, noise_variance "
+        raise InputError(
+            f"shapes disagree: transitions ({K}, {n}, {n}), partials {H.shape}, noise_variance "
             f"{var.shape}; expected (K, n, n), (K, m, n), (K, m)"
         )
     use = np.isfinite(var) & (var > 0) if measured is None else np.asarray(measured, dtype=bool)
@@ -123,23 +160,31 @@ def covariance_recursion(
     D[~(D > 0)] = 1.0
     DD = np.outer(D, D)
     P = P / DD
-    Phi = Phi * D[None, None, :] / D[None, :, None]
-    H = H * D
+    P_free = P.copy()
+    H = np.ascontiguousarray(H * D)
+    var = np.ascontiguousarray(var)
+    use = np.ascontiguousarray(use)
     Q = np.ascontiguousarray(Q / DD)
     out = np.empty((K + 1, n, n))
     predicted = np.empty((K, n))
     free = np.empty((K + 1, n))
-    _recursion_kernel(
-        np.ascontiguousarray(Phi),
-        np.ascontiguousarray(H),
-        np.ascontiguousarray(var),
-        np.ascontiguousarray(use),
-        P,
-        Q,
-        out,
-        predicted,
-        free,
-    )
+    out[0] = P
+    free[0] = np.diag(P)
+    for lo in range(0, K, _RECURSION_CHUNK):
+        hi = min(lo + _RECURSION_CHUNK, K)
+        Phi = transition_chunk(lo, hi) * D[None, None, :] / D[None, :, None]
+        _recursion_kernel(
+            np.ascontiguousarray(Phi),
+            H[lo:hi],
+            var[lo:hi],
+            use[lo:hi],
+            P,
+            P_free,
+            Q if Q.shape[0] <= 1 else Q[lo:hi],
+            out[lo + 1 : hi + 1],
+            predicted[lo:hi],
+            free[lo + 1 : hi + 1],
+        )
     out *= DD
     predicted *= D**2
     free *= D**2
@@ -153,19 +198,18 @@ def covariance_recursion(
 
 
 @numba.njit(cache=True)
-def _recursion_kernel(Phi, H, var, use, P, Q, out, predicted, free):
-    """The recursion of :func:`covariance_recursion` (scaled inputs; ``Q`` ``(0|1|K, n, n)``:
-    none, constant or per step), writing ``out``, ``predicted`` and ``free`` in place.
-    Sequential by nature: one n x n predict and a scalar update per measurement and epoch."""
+def _recursion_kernel(Phi, H, var, use, P, P_free, Q, out, predicted, free):
+    """The recursion of :func:`covariance_recursion` over one chunk of epochs (scaled inputs;
+    ``Q`` ``(0|1|K, n, n)``: none, constant or per step): ``P`` and ``P_free`` (the covariance
+    and the one propagated without measurements) are advanced in place; ``out[k]``,
+    ``predicted[k]`` and ``free[k]`` receive the chunk's epoch ``k`` (after its measurements,
+    before them, and without any). Sequential by nature: one n x n predict and a scalar
+    update per measurement and epoch."""
     K, n = Phi.shape[0], Phi.shape[-1]
     m = H.shape[1]
-    P_free = P.copy()
     tmp = np.empty((n, n))
     Ph = np.empty(n)
     gain = np.empty(n)
-    out[0] = P
-    for i in range(n):
-        free[0, i] = P[i, i]
     for k in range(K):
         T = Phi[k]
         tmp[:] = T @ P
@@ -178,7 +222,7 @@ def _recursion_kernel(Phi, H, var, use, P, Q, out, predicted, free):
             P_free += Qk
         for i in range(n):
             predicted[k, i] = P[i, i]
-            free[k + 1, i] = P_free[i, i]
+            free[k, i] = P_free[i, i]
         for j in range(m):
             if not use[k, j]:
                 continue
@@ -203,13 +247,18 @@ def _recursion_kernel(Phi, H, var, use, P, Q, out, predicted, free):
                 v = 0.5 * (P[a, b] + P[b, a])
                 P[a, b] = v
                 P[b, a] = v
-        out[k + 1] = P
+        out[k] = P
 
 
 def block_transitions(arc: ObservationArc, n_parameters: int = 0) -> np.ndarray:
     """Return ``(K, n, n)`` ``Phi(t_k, t_{k-1})`` of the stacked state (block diagonal per
     spacecraft) followed by ``n_parameters`` constant parameters (identity)."""
-    step = arc.step_transitions()
+    return _block_diagonal(arc.step_transitions(), n_parameters)
+
+
+def _block_diagonal(step: np.ndarray, n_parameters: int) -> np.ndarray:
+    """``(K, n, n)`` from per-spacecraft ``(n_sc, K, 6, 6)`` blocks and ``n_parameters``
+    identity rows."""
     n_sc, K = step.shape[:2]
     n = 6 * n_sc + n_parameters
     out = np.zeros((K, n, n))
@@ -266,8 +315,12 @@ def posterior_crlb(
     """
     p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     use = arc.available if measured is None else arc.available & np.asarray(measured, bool)
-    return covariance_recursion(
-        block_transitions(arc, p),
+    steps = arc.step_transitions()
+    n = 6 * steps.shape[0] + p
+    return _recursion(
+        lambda lo, hi: _block_diagonal(steps[:, lo:hi], p),
+        steps.shape[1],
+        n,
         augmented_partials(arc, parameter_partials),
         arc.sigma**2,
         initial_covariance,
