@@ -9,7 +9,8 @@ The property (issue 10, "No traceback for any input"): for every input file,
   an otherwise well-formed file, some error naming a key path rather than ``<top level>``;
 
 and in both cases: no uncaught exception, no ``Traceback`` and no ``...Warning:`` in the
-output, no warning raised, at most :data:`MAX_OUTPUT_CHARS` of output with no line longer than
+output, no warning raised, at most :data:`MAX_OUTPUT_CHARS` of output (of an error report;
+:data:`MAX_ACCEPTED_OUTPUT_CHARS` of an accepted file's tables) with no line longer than
 :data:`MAX_LINE_CHARS` and no long input string echoed whole, within :data:`TIME_LIMIT_S`
 seconds and :data:`MEM_LIMIT_BYTES` of memory (peak RSS growth).
 
@@ -52,7 +53,8 @@ WORKER = HERE / "worker.py"
 
 TIME_LIMIT_S = 10.0
 MEM_LIMIT_BYTES = 1 << 30
-MAX_OUTPUT_CHARS = 64 * 1024
+MAX_OUTPUT_CHARS = 64 * 1024  # of a rejection: at most 100 problems are listed
+MAX_ACCEPTED_OUTPUT_CHARS = 1 << 20  # an accepted file's tables (one per spacecraft and link)
 MAX_LINE_CHARS = 4_000
 LARGE_FILE_BYTES = 100_000  # a scenario file is a few kB: beyond this a size limit may refuse it
 ECHO_CHARS = 2_000  # a run this long of a probe string in the output is an echo
@@ -391,9 +393,10 @@ def check_validate(
         signature = signature or f"warning printed: {normalise(warning_lines[0])}"
         detail = detail or "\n".join(warning_lines[:5])
     total = r["stdout_len"] + r["stderr_len"]
-    if total > MAX_OUTPUT_CHARS:
+    bound = MAX_OUTPUT_CHARS if r["exit_code"] != 0 else MAX_ACCEPTED_OUTPUT_CHARS
+    if total > bound:
         classes.append("output-too-large")
-        signature = signature or f"output of {total:,} characters (> {MAX_OUTPUT_CHARS:,})"
+        signature = signature or f"output of {total:,} characters (> {bound:,})"
         detail = detail or out[:600] + "\n...\n" + _tail(out, 3)
     long_lines = [line for line in out.splitlines() if len(line) > MAX_LINE_CHARS]
     if long_lines:
@@ -683,16 +686,18 @@ def check_run(result: RunResult, *, timeout_s: float = RUN_TIMEOUT_S) -> Verdict
 
 
 def ddmin_lines(
-    data: bytes, still_fails: Callable[[bytes], bool], budget: int = 200
+    data: bytes, still_fails: Callable[[bytes], bool], budget: int = 200, seconds: float = 30.0
 ) -> tuple[bytes, int]:
     """A smaller input that still fails: delta debugging over lines, then over characters of
-    a short result.  Returns (the input, tests used)."""
+    a short result, within ``budget`` tests and about ``seconds``.  Returns (the input, tests
+    used)."""
     tests = 0
+    stop = time.monotonic() + seconds
 
     def shrink(units: list[bytes], joiner: bytes) -> list[bytes]:
         nonlocal tests
         n = 2
-        while len(units) >= 2 and tests < budget:
+        while len(units) >= 2 and tests < budget and time.monotonic() < stop:
             chunk = math.ceil(len(units) / n)
             reduced = False
             for start in range(0, len(units), chunk):
@@ -703,7 +708,7 @@ def ddmin_lines(
                 if still_fails(joiner.join(candidate)):
                     units, n, reduced = candidate, max(n - 1, 2), True
                     break
-                if tests >= budget:
+                if tests >= budget or time.monotonic() >= stop:
                     break
             if not reduced:
                 if n >= len(units):
@@ -713,6 +718,6 @@ def ddmin_lines(
 
     lines = shrink(data.splitlines(keepends=True), b"")
     out = b"".join(lines)
-    if len(out) <= 400 and tests < budget:
+    if len(out) <= 600 and tests < budget and time.monotonic() < stop:
         out = b"".join(shrink([bytes([c]) for c in out], b""))
     return out, tests

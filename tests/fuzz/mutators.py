@@ -1103,7 +1103,51 @@ def sem_epoch(ch, data, ctx):
     return f"epoch_tdb = {data['epoch_tdb']!r}"
 
 
+def sem_process_noise(ch, data, ctx):
+    f = ensure_map(data, "filter")
+    f["process_noise"] = ch.choice(
+        (
+            {"form": "continuous", "psd_m2_s3": 1e-300},
+            {"form": "continuous", "psd_m2_s3": 1e300},
+            {"form": "continuous", "psd_m2_s3": 1e-12},
+            {"form": "continuous", "q_m2_s3": 1e-12},  # the spelling scenarios/README.md gives
+            {"form": "paper", "sigma_m_s2": 1e300},
+            {"form": "paper", "sigma_m_s2": 1e-3},
+        )
+    )
+    ctx.paths.append("filter.process_noise")
+    return f"filter.process_noise = {f['process_noise']!r}"
+
+
+def sem_bias_strategy(ch, data, ctx):
+    links = _links(data)
+    if not links:
+        return None
+    b = ensure_map(data, "bias")
+    b["strategy"] = ch.choice(("estimated", "considered", "neglected"))
+    b["realisation"] = ch.choice(("fixed", "gaussian"))
+    key, value = ch.choice(
+        (
+            ("sigma_range_m", 1e300),
+            ("sigma_range_m", 1e-300),
+            ("sigma_clock_offset_s", 1e300),
+            ("sigma_clock_drift_s_per_s", 1e-300),
+            ("clock_strategy", "estimated"),
+            ("clock_realisation", "gaussian"),
+        )
+    )
+    b[key] = value
+    link = ch.choice(links)
+    link.setdefault("bias", {"range_m": 10.0} if "range" in str(link.get("measurements")) else {})
+    if ch.random() < 0.5:
+        link["clock"] = ch.choice(({"offset_s": 1e-7}, {"offset_s": 1e300}, {"drift_s_per_s": 1.0}))
+    ctx.paths.append(f"bias.{key}")
+    return f"bias: {b!r}; link clock {link.get('clock')!r}"
+
+
 SEMANTIC: tuple[Callable, ...] = weighted(
+    (sem_process_noise, 2),
+    (sem_bias_strategy, 2),
     (sem_cadence_vs_duration, 4),
     (sem_cadence_extreme, 3),
     (sem_duration_extreme, 3),
@@ -1510,7 +1554,7 @@ HEAVY_OPS = frozenset(
 # mutants
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Mutant:
     """One mutated scenario file and what was done to it."""
 
@@ -1526,6 +1570,9 @@ class Mutant:
     def describe(self) -> str:
         ops = "; ".join(self.ops)
         return f"seed {self.seed}, {len(self.data):,} bytes: {ops}"
+
+    def __repr__(self) -> str:  # what hypothesis prints of a failing example: not 100 kB
+        return f"Mutant({self.describe()!r})"
 
 
 def _short(value: Any, n: int = 60) -> str:
@@ -1588,12 +1635,21 @@ def random_mutant(seed: int, index: int) -> Mutant:
     return build_mutant(random.Random(f"liaison-fuzz:{seed}:{index}"))
 
 
-def mutants(max_ops: int = 3):
-    """A hypothesis strategy of :class:`Mutant` (every choice a draw)."""
+def mutants(max_ops: int = 3, random_share: float = 0.5):
+    """A hypothesis strategy of :class:`Mutant`.
+
+    Hypothesis favours the first options of every choice (its "simple" examples), which
+    explores the ends of each list well but repeats itself; so a share of the examples
+    (``random_share``) are the driver's: a drawn 64-bit seed for a :class:`random.Random`,
+    which chooses uniformly.  The rest make every choice a draw.
+    """
     from hypothesis import strategies as st
 
     @st.composite
     def _mutants(draw):
+        if draw(st.floats(0.0, 1.0)) < random_share:
+            seed = draw(st.integers(0, 2**64 - 1))
+            return build_mutant(random.Random(seed), max_ops=max_ops)
         return build_mutant(DrawChooser(draw), max_ops=max_ops)
 
     return _mutants()

@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -93,7 +94,10 @@ def test_validate_accepts_or_rejects_cleanly(worker, mutant):
             }
             f.write(json.dumps(record) + "\n")
         return
-    assert verdict.ok, f"{mutant.describe()}\n{verdict}"
+    if not verdict.ok:
+        saved = Path(tempfile.gettempdir()) / "liaison-fuzz-failing-case.yaml"
+        saved.write_bytes(mutant.data)
+        pytest.fail(f"{mutant.describe()}\n(the file: {saved})\n{verdict}", pytrace=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -391,3 +395,19 @@ def test_sweep_file_is_named_as_one(worker):
     assert case.reply["exit_code"] == 2
     errors = [x for x in case.reply["stderr"].splitlines() if x.startswith("error:")]
     assert len(errors) <= 2 and "sweep" in case.reply["stderr"], case.reply["stderr"]
+
+
+# --------------------------------------------------------------------------------------------
+# reproducers the fuzzer found (tests/fuzz/reproducers/README.md)
+
+REPRODUCERS = sorted((Path(__file__).parent / "reproducers").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", REPRODUCERS, ids=[p.stem for p in REPRODUCERS])
+def test_reproducer(worker, tmp_path, short_run_rss_kb, path):
+    text = path.read_text(encoding="utf-8")
+    if path.stem.startswith("validate_"):
+        _case, verdict = _validate(worker, text, key_path_expected="empty_key" in path.stem)
+        assert verdict.ok, verdict
+    else:
+        _validate_or_run(worker, tmp_path, text, (), short_run_rss_kb)
