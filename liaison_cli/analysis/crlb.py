@@ -393,7 +393,11 @@ def filter_efficiency(
     after = np.asarray(t_s) >= after_s
     pos_bound = arc_rms(position_bound_m, after)
     vel_bound = arc_rms(velocity_bound_m_s, after)
-    e = np.asarray(errors, dtype=float)[:, after]
+    # increasing epochs: "after" is a suffix, and a slice is a view (a year of 25 runs: no
+    # 600 MB copy)
+    first = int(np.argmax(after)) if after.any() else after.size
+    suffix = bool(np.all(after[first:]))
+    e = np.asarray(errors, dtype=float)[:, slice(first, None) if suffix else after]
     pos, pos_se = _ratio(e[..., :3], pos_bound)
     vel, vel_se = _ratio(e[..., 3:], vel_bound)
     return FilterEfficiency(

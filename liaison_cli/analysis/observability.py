@@ -87,8 +87,9 @@ class ObservationArc:
         measurement epochs.
     states : np.ndarray
         ``(n_spacecraft, K + 1, 6)`` truth, m and m/s, in the dynamics frame.
-    stms : np.ndarray
-        ``(n_spacecraft, K + 1, 6, 6)`` ``Phi(t_k, t_0)`` per spacecraft, SI.
+    stms : np.ndarray | None
+        ``(n_spacecraft, K + 1, 6, 6)`` ``Phi(t_k, t_0)`` per spacecraft, SI (None when
+        linearised with ``cumulative_stms=False``: enough for the CRLB, not the Gramian).
     steps : np.ndarray
         ``(n_spacecraft, K, 6, 6)`` ``Phi(t_k, t_{k-1})`` per spacecraft, SI, each propagated
         over its own interval (:func:`step_transitions_along`), never from ``stms``.
@@ -109,7 +110,7 @@ class ObservationArc:
     observables: tuple[Observable, ...]
     t_s: np.ndarray
     states: np.ndarray
-    stms: np.ndarray
+    stms: np.ndarray | None
     steps: np.ndarray
     partials: np.ndarray
     sigma: np.ndarray
@@ -127,6 +128,11 @@ class ObservationArc:
 
     def sensitivities(self) -> np.ndarray:
         """Return ``G_k = H_k Phi(t_k, t_0)``, ``(K, m, n)``: measurements per initial state."""
+        if self.stms is None:
+            raise InputError(
+                "this arc was linearised without its cumulative STMs (cumulative_stms=False), "
+                "which the Gramian needs; linearise it with cumulative_stms=True"
+            )
         G = np.empty_like(self.partials)
         for s in range(len(self.spacecraft)):
             block = slice(6 * s, 6 * s + 6)
@@ -217,6 +223,7 @@ def linearise_along_truth(
     sigma: np.ndarray,
     available: np.ndarray,
     prior_sigma: np.ndarray,
+    cumulative_stms: bool = True,
 ) -> ObservationArc:
     """Return the measurement model linearised along the truth (:class:`ObservationArc`).
 
@@ -234,9 +241,15 @@ def linearise_along_truth(
         ``(K, m)`` noise 1-sigma and availability of each observable at ``t_s[1:]``.
     prior_sigma
         ``(6 n_spacecraft,)`` a-priori 1-sigma of the states, m and m/s.
+    cumulative_stms
+        Also propagate ``Phi(t_k, t_0)`` (the Gramian needs it; the CRLB and the observation
+        effectiveness need only the step transitions). Without it the truth is the
+        propagation without STM, exactly the campaign's (campaign.monte_carlo).
     """
     t = np.asarray(t_s, dtype=float)
-    prop = propagate(dynamics, np.asarray(initial_states_si, dtype=float), t, with_stm=True)
+    prop = propagate(
+        dynamics, np.asarray(initial_states_si, dtype=float), t, with_stm=cumulative_stms
+    )
     states, stms = prop.states, prop.stms
     steps = step_transitions_along(dynamics, states, t)
     n_sc, K, m = states.shape[0], t.size - 1, len(specs)

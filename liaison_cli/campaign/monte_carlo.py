@@ -610,11 +610,14 @@ class CrlbPrior(enum.Enum):
     FILTER = "filter"
 
 
-def observation_arc(setup: CampaignSetup, inputs: CampaignInputs) -> ObservationArc:
+def observation_arc(
+    setup: CampaignSetup, inputs: CampaignInputs, *, cumulative_stms: bool = True
+) -> ObservationArc:
     """Return the campaign's measurement model linearised along its truth: the STMs of the one
     propagator and the partials of every observable, with the campaign's noise sigmas,
     availability (NaN in ``inputs.y``) and the filter's a-priori sigmas
-    (analysis/observability.py)."""
+    (analysis/observability.py); ``cumulative_stms=False`` leaves out ``Phi(t_k, t_0)``,
+    which only the Gramian needs."""
     n_dyn = 6 * len(setup.spacecraft)
     return linearise_along_truth(
         setup.system,
@@ -626,6 +629,7 @@ def observation_arc(setup: CampaignSetup, inputs: CampaignInputs) -> Observation
         sigma=inputs.sigma,
         available=np.isfinite(inputs.y[0]),
         prior_sigma=np.sqrt(np.diag(inputs.P0))[:n_dyn],
+        cumulative_stms=cumulative_stms,
     )
 
 
@@ -731,7 +735,7 @@ def campaign_crlb(
 ) -> CrlbResult:
     """Return the posterior CRLB of a campaign: the same truth, STMs, measurement noise and Q
     (:func:`bound_model`); ``measured`` ``(K, m)`` restricts the measurements."""
-    arc = observation_arc(setup, inputs) if arc is None else arc
+    arc = observation_arc(setup, inputs, cumulative_stms=False) if arc is None else arc
     model = bound_model(setup, inputs, prior=prior)
     return posterior_crlb(
         arc,
@@ -877,10 +881,11 @@ def summarise(
     if crlb is not None:
         position_bound, velocity_bound = crlb.spacecraft_bounds(len(setup.spacecraft))
         ok = status == STATUS_OK
+        runs = slice(None) if ok.all() else ok  # a view when every run is ok (no copy)
         for s, name in enumerate(setup.spacecraft):
             efficiency[name] = filter_efficiency(
                 inp.t_all,
-                err[ok, :, 6 * s : 6 * s + 6],
+                err[runs, :, 6 * s : 6 * s + 6],
                 position_bound[s],
                 velocity_bound[s],
                 after_s,

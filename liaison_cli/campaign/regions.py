@@ -13,9 +13,10 @@ Moon), and a navigation campaign along such a truth answers a question nobody as
    stays below ``2 a <= 2 r_a``: an orbit farther out is no longer that orbit.
 2. **Libration-point orbit.** Otherwise, within ``2 gamma`` of the nearer of L1 and L2
    (gamma the point's distance to the Moon): the ball about that point of radius ``4 r_0``,
-   ``r_0`` the initial distance to it. Along every halo of the L1 and L2 families the farthest distance to the
-   point is at most 3.4 times the nearest (the small halos near the planar Lyapunov
-   bifurcation; near-rectilinear ones 1.8), so a halo started at any phase stays inside.
+   ``r_0`` the initial distance to it. Along every halo of the L1 and L2 families the
+   farthest distance to the point is at most 3.4 times the nearest (the small halos near the
+   planar Lyapunov bifurcation; near-rectilinear ones 1.8), so a halo started at any phase
+   stays inside.
 3. Otherwise no region (a transfer, a distant retrograde orbit): only impacts are checked.
 
 Every spacecraft is also checked for impact: closer to the Earth's or the Moon's centre than
