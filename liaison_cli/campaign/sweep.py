@@ -420,7 +420,7 @@ def run_cases(
             max_workers=n_spawned,
             mp_context=mp_context,
             initializer=_init_worker,
-            initargs=(progress_queue, worker_threads),
+            initargs=(progress_queue, worker_threads, os.getpid()),
         )
 
     def drain(ended: list[CaseOutcome]) -> bool:
@@ -550,14 +550,17 @@ def _stop(pool: cf.ProcessPoolExecutor) -> None:
 _progress_queue: Any = None
 
 
-def _init_worker(progress_queue: Any, numba_threads: int) -> None:
-    """Set up a worker process: progress queue, numba thread count, Ctrl-C left to the parent.
+def _init_worker(progress_queue: Any, numba_threads: int, parent_pid: int) -> None:
+    """Set up a worker process: death with the parent, progress queue, numba thread count,
+    Ctrl-C left to the parent.
 
     The parent stops the workers on Ctrl-C, so they ignore SIGINT (the terminal sends it to the
-    whole process group). ``NUMBA_NUM_THREADS`` is set and numba's configuration reloaded here,
-    before the first parallel kernel launches numba's threads.
+    whole process group); if it is killed outright, they end too (:func:`_die_with_parent`).
+    ``NUMBA_NUM_THREADS`` is set and numba's configuration reloaded here, before the first
+    parallel kernel launches numba's threads.
     """
     global _progress_queue
+    _die_with_parent(parent_pid)
     _progress_queue = progress_queue
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ["NUMBA_NUM_THREADS"] = str(numba_threads)
@@ -568,6 +571,58 @@ def _init_worker(progress_queue: Any, numba_threads: int) -> None:
     except RuntimeError:  # threads already launched: limit this thread's use of them
         pass
     _limit_numba_threads(numba_threads)
+
+
+#: Exit status of a worker whose parent died (nobody reads it: the parent is gone).
+_ORPHANED_EXIT = 1
+#: How often a worker checks that its parent is alive, s.
+_PARENT_POLL_S = 0.5
+#: prctl option: the signal a process gets when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this worker end when the sweep process ``parent_pid`` ends, however it ends.
+
+    A worker blocked on the pool's call queue never sees the parent go: forked siblings hold
+    the queue's write end open, so no end-of-file arrives (a ``kill -9`` of ``liaison sweep``
+    left its workers idle forever). On Linux the kernel sends SIGKILL when the parent dies
+    (``PR_SET_PDEATHSIG``; it fires when the parent's *thread* that created the worker ends,
+    and concurrent.futures (3.11) starts workers in the thread calling ``submit``, the one
+    running :func:`run_cases`, which outlives the pool). On every platform, a daemon thread
+    also polls the parent every 0.5 s (a numba kernel holds the GIL that thread needs until
+    it returns, which is why the signal comes first where there is one).
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the watchdog remains
+            pass
+    if not _parent_alive(parent_pid):  # it died before the signal was armed
+        os._exit(_ORPHANED_EXIT)
+    threading.Thread(
+        target=_watch_parent, args=(parent_pid,), name="liaison-parent-watch", daemon=True
+    ).start()
+
+
+def _parent_alive(parent_pid: int) -> bool:
+    """True while the process that started this worker lives."""
+    if os.name == "posix":
+        # An orphan is re-parented (to init or a subreaper): the parent pid changes, which no
+        # pid reuse can fake.
+        return os.getppid() == parent_pid
+    parent = multiprocessing.parent_process()  # spawn elsewhere: its sentinel is a handle
+    return parent is None or parent.is_alive()
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(_PARENT_POLL_S)
+        if not _parent_alive(parent_pid):
+            os._exit(_ORPHANED_EXIT)
 
 
 #: Thread counts of the BLAS libraries numpy may use: 1 in spawned workers (set before they
