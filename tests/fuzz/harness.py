@@ -9,10 +9,11 @@ The property (issue 10, "No traceback for any input"): for every input file,
   an otherwise well-formed file, some error naming a key path rather than ``<top level>``;
 
 and in both cases: no uncaught exception, no ``Traceback`` and no ``...Warning:`` in the
-output, no warning raised, at most :data:`MAX_OUTPUT_CHARS` of output (of an error report;
-:data:`MAX_ACCEPTED_OUTPUT_CHARS` of an accepted file's tables) with no line longer than
-:data:`MAX_LINE_CHARS` and no long input string echoed whole, within :data:`TIME_LIMIT_S`
-seconds and :data:`MEM_LIMIT_BYTES` of memory (peak RSS growth).
+output, no warning raised, no number of :data:`MAX_DIGITS` digits or more, at most
+:data:`MAX_OUTPUT_CHARS` of output (of an error report; :data:`MAX_ACCEPTED_OUTPUT_CHARS` of
+an accepted file's tables) with no line longer than :data:`MAX_LINE_CHARS` and no long input
+string echoed whole, within :data:`TIME_LIMIT_S` seconds and :data:`MEM_LIMIT_BYTES` of
+memory (peak RSS growth).
 
 Why a worker process (:class:`Worker`, ``worker.py``) rather than checking in the test
 process: a case that hangs in a C loop (the YAML scanner, a regex) ignores ``signal.alarm``
@@ -57,6 +58,7 @@ MAX_OUTPUT_CHARS = 64 * 1024  # of a rejection: at most 100 problems are listed
 MAX_ACCEPTED_OUTPUT_CHARS = 1 << 20  # an accepted file's tables (one per spacecraft and link)
 MAX_LINE_CHARS = 4_000
 LARGE_FILE_BYTES = 100_000  # a scenario file is a few kB: beyond this a size limit may refuse it
+MAX_DIGITS = 101  # a message quotes no longer number than an input may hold (100 characters)
 ECHO_CHARS = 2_000  # a run this long of a probe string in the output is an echo
 STARTUP_TIMEOUT_S = 180.0
 RUN_TIMEOUT_S = 60.0  # `liaison run --runs 2` on a short arc (a few s once the kernels are cached)
@@ -403,6 +405,11 @@ def check_validate(
         classes.append("long-line")
         signature = signature or f"an output line of {len(long_lines[0]):,} characters"
         detail = detail or long_lines[0][:300] + "..."
+    long_number = re.search(rf"\d{{{MAX_DIGITS},}}", out)
+    if long_number:
+        classes.append("long-number")
+        signature = signature or f"a number of {len(long_number.group()):,} digits printed"
+        detail = detail or next(x for x in out.splitlines() if long_number.group() in x)[:400]
     for probe in probes:
         if len(probe) >= ECHO_CHARS and _echoes(out, probe):
             classes.append("echo")
