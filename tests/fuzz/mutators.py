@@ -1251,7 +1251,8 @@ def billion_laughs(levels: int = 9, fanout: int = 9, key: str = "measurements") 
 
 
 def txt_billion_laughs(ch, data, ctx):
-    levels, fanout = ch.choice(((9, 9), (10, 10), (6, 40), (5, 120), (3, 10)))
+    # (9, 110) is the issue's ~6 kB file (110**9 strings); (3, 10) expands to 1,000 only.
+    levels, fanout = ch.choice(((9, 9), (9, 110), (10, 10), (6, 40), (5, 120), (3, 10)))
     key = ch.choice(("measurements", "measurements", "unknown_section", "links"))
     text = _dec(data)
     laughs = billion_laughs(levels, fanout, key)
