@@ -24,6 +24,7 @@ Exit code: 0 if every case passed, 1 otherwise.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import random
 import re
@@ -396,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
 
     summary = {
         "seed": args.seed,
+        # case i of a seed is the same only with the same mutators.py
+        "mutators_sha256": hashlib.sha256(Path(mutators.__file__).read_bytes()).hexdigest(),
         "cases": len(records),
         "workers": args.workers,
         "time_limit_s": args.timeout,
