@@ -193,7 +193,9 @@ class _LockedTemporary:
             shutil.copyfileobj(reader, writer, 1 << 20)
 
     def close(self) -> None:
-        os.close(self.descriptor)
+        if self.descriptor >= 0:
+            os.close(self.descriptor)
+            self.descriptor = -1
 
 
 @contextlib.contextmanager
@@ -230,6 +232,8 @@ def atomic_output(
         yield temporary.path
         temporary.relock()
         os.fsync(temporary.descriptor)  # the rename never publishes a file still in the cache
+        if fcntl is None:  # Windows renames no open file; there the open handle was the lock
+            temporary.close()
         os.replace(temporary.path, path)
         _fsync_directory(path.parent)
     except BaseException:

@@ -160,6 +160,7 @@ def write_case_part(
     resolved_parameters: dict,
     software_version: str,
     store_every_s: float | None,
+    scenario_fingerprint: str | None = None,
 ) -> Path:
     """Write one finished case to its part file, atomically, and return the part's path.
 
@@ -171,6 +172,8 @@ def write_case_part(
         The case's fingerprint (its part file's name).
     result, scenario_text, resolved_parameters, software_version, store_every_s
         As for :func:`~liaison_cli.results.hdf5.write_campaign`.
+    scenario_fingerprint : str, optional
+        The case scenario's ``Scenario.fingerprint`` (the case group's root attribute).
     """
     path = part_path(output, fingerprint)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -181,6 +184,7 @@ def write_case_part(
         resolved_parameters=resolved_parameters,
         software_version=software_version,
         store_every_s=store_every_s,
+        scenario_fingerprint=scenario_fingerprint,
     )
 
 
@@ -195,7 +199,8 @@ def store_case(result: CampaignResult, extra: Mapping[str, Any], *, output: str)
     result : CampaignResult
     extra : Mapping
         What ``scenario.sweep_reader.prepare_case`` returned beside the setup:
-        ``fingerprint``, ``scenario_text``, ``resolved_parameters`` and ``store_every_s``.
+        ``fingerprint``, ``scenario_text``, ``resolved_parameters`` and ``store_every_s``;
+        ``scenario_fingerprint`` (``Scenario.fingerprint``) is stored when present.
     output : str
         The sweep's results file.
     """
@@ -210,6 +215,7 @@ def store_case(result: CampaignResult, extra: Mapping[str, Any], *, output: str)
             resolved_parameters=extra["resolved_parameters"],
             software_version=__version__,
             store_every_s=extra["store_every_s"],
+            scenario_fingerprint=extra.get("scenario_fingerprint"),
         )
     )
 
