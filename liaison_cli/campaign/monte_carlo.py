@@ -403,12 +403,19 @@ def _no_measurement_error(setup: CampaignSetup, summary: dict[str, ObservableAva
     )
 
 
-def _sigma_per_epoch(setup: CampaignSetup, truth: np.ndarray) -> np.ndarray:
+def _sigma_per_epoch(setup: CampaignSetup, truth: np.ndarray, closes: np.ndarray) -> np.ndarray:
+    """Return ``(K, m)`` noise sigmas; a distance-dependent one is evaluated on the epochs at
+    which its link closes (``closes`` ``(K, m)``), so that a ``worst_case`` noise distance is
+    the largest distance of the measurements taken, and is NaN where the link does not close
+    (no measurement there)."""
     cols = []
-    for obs in setup.observables:
+    for j, obs in enumerate(setup.observables):
         if callable(obs.sigma):
             distance = predict_range(truth[obs.spec.initiator], truth[obs.spec.transponder]).value
-            cols.append(np.asarray(obs.sigma(distance), dtype=float))
+            col = np.full(truth.shape[1], np.nan)
+            if closes[:, j].any():
+                col[closes[:, j]] = np.asarray(obs.sigma(distance[closes[:, j]]), dtype=float)
+            cols.append(col)
         else:
             cols.append(np.full(truth.shape[1], float(obs.sigma)))
     return np.stack(cols, axis=-1)
@@ -424,7 +431,7 @@ class CampaignInputs:
     t_meas: np.ndarray  # (K,)
     truth: np.ndarray  # (n_sc, K+1, 6)
     y: np.ndarray  # (R, K, m), NaN = no measurement
-    sigma: np.ndarray  # (K, m)
+    sigma: np.ndarray  # (K, m), NaN where the link does not close
     true_bias: np.ndarray  # (R, m)
     x0: np.ndarray  # (R, n)
     P0: np.ndarray  # (n, n)
@@ -481,12 +488,12 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         truth[:, 1:],
         frame_rate_rad_s=1.0 / system.units.time_s,
     )
-    sigma = _sigma_per_epoch(setup, truth[:, 1:])
     masks = availability_masks(setup, t_meas, truth[:, 1:])
     avail = masks.measured
     measurement_record = availability_summary(setup, t_meas, masks)
     if not avail.any():
         raise _no_measurement_error(setup, measurement_record)
+    sigma = _sigma_per_epoch(setup, truth[:, 1:], masks.closes)
     warnings = region_warnings(
         system,
         describe_regions(system, setup.spacecraft, setup.initial_states_si),

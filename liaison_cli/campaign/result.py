@@ -162,7 +162,9 @@ class CampaignResult:
     nees : np.ndarray
         ``(n_runs, T)`` normalised estimation error squared over all ``n`` states.
     measurement_sigma : np.ndarray
-        ``(K, m)`` noise 1-sigma used to simulate and to weight each measurement.
+        ``(K, m)`` noise 1-sigma used to simulate and to weight each measurement; NaN where
+        the link does not close (a budget's ``worst_case`` noise distance is the largest
+        distance at which it closes).
     true_bias : np.ndarray
         ``(n_runs, m)`` the constant bias realised in each run's measurements.
     parameter_names, parameter_units, parameter_strategies : tuple[str, ...]
