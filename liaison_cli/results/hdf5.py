@@ -27,7 +27,10 @@ from liaison_cli.campaign.result import (
     STATUS_NAMES,
     CampaignResult,
     CampaignSummary,
+    CampaignWarning,
     ConsistencySummary,
+    MeasurementLoss,
+    ObservableAvailability,
     SpacecraftSummary,
 )
 from liaison_cli.errors import OutputPathError, ResultsFileError
@@ -1223,6 +1226,7 @@ def _read_summary(read: Reader) -> CampaignSummary:
                 **{field: float(scalar(f"{prefix}/{field}")) for field in FILTER_EFFICIENCY_FIELDS}
             )
     crlb_prior = read.text("summary/crlb_prior") if read.has("summary/crlb_prior") else ""
+    availability, warnings = _read_availability_and_warnings(read)
     return CampaignSummary(
         after_day=float(scalar("summary/after_day")),
         spacecraft=spacecraft,
@@ -1232,4 +1236,53 @@ def _read_summary(read: Reader) -> CampaignSummary:
         diverged_runs=int(scalar("summary/diverged_runs")),
         filter_efficiency=efficiency,
         crlb_prior=crlb_prior,
+        availability=availability,
+        warnings=warnings,
     )
+
+
+def _read_availability_and_warnings(
+    read: Reader,
+) -> tuple[dict[str, ObservableAvailability], tuple[CampaignWarning, ...]]:
+    """The summary's measurement availability and warnings, from ``summary/json`` (files
+    written before they existed hold neither: empty)."""
+    if not read.has("summary/json"):
+        return {}, ()
+    try:
+        data = json.loads(read.text("summary/json"))
+    except ValueError as error:
+        raise ResultsFileError(
+            f"{read.path}: dataset 'summary/json' is not valid JSON ({error}); the file is "
+            "damaged, rerun the campaign that wrote it"
+        ) from None
+
+    def loss(item: dict) -> MeasurementLoss:
+        return MeasurementLoss(
+            epochs=int(item["epochs"]),
+            lost_s=float(item["lost_s"]),
+            intervals=int(item["intervals"]),
+            spans_s=tuple((float(a), float(b)) for a, b in item["spans_s"]),
+        )
+
+    try:
+        availability = {
+            name: ObservableAvailability(
+                observable=item["observable"],
+                cadence_s=float(item["cadence_s"]),
+                scheduled_epochs=int(item["scheduled_epochs"]),
+                measured_epochs=int(item["measured_epochs"]),
+                **{cause: loss(item[cause]) for cause in _LOSS_CAUSES},
+            )
+            for name, item in (data.get("availability") or {}).items()
+        }
+        warnings = tuple(CampaignWarning(**item) for item in data.get("warnings") or ())
+    except (KeyError, TypeError, ValueError) as error:
+        raise ResultsFileError(
+            f"{read.path}: dataset 'summary/json' lacks or garbles the measurement availability "
+            f"or warnings ({type(error).__name__}: {error}); rerun the campaign that wrote it"
+        ) from None
+    return availability, warnings
+
+
+#: The causes of lost measurements (campaign.result.ObservableAvailability fields).
+_LOSS_CAUSES = ("tracking_windows", "occultation", "link_closure")

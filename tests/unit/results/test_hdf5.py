@@ -545,3 +545,43 @@ def test_design_note_plain_h5py_example_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     exec(compile(example, str(DOC), "exec"), {})
     assert "0.1.0 20270301" in capsys.readouterr().out
+
+
+def test_availability_and_warnings_round_trip(tmp_path):
+    """The measurements lost per cause and the warnings of a campaign come back from its file
+    (sweep tables, `liaison report` and `sweep --json` read them there)."""
+    from liaison_cli.campaign.result import (
+        CampaignWarning,
+        MeasurementLoss,
+        ObservableAvailability,
+    )
+
+    written = _synthetic_result()
+    name = written.observable_names[0]
+    availability = {
+        name: ObservableAvailability(
+            observable=name,
+            cadence_s=60.0,
+            scheduled_epochs=240,
+            measured_epochs=200,
+            occultation=MeasurementLoss(
+                epochs=25, lost_s=1500.0, intervals=2, spans_s=((60.0, 600.0), (900.0, 1800.0))
+            ),
+            link_closure=MeasurementLoss(
+                epochs=15, lost_s=900.0, intervals=1, spans_s=((1.0, 9.0),)
+            ),
+        )
+    }
+    warning = CampaignWarning(
+        spacecraft="LUMIO",
+        kind="leaves_region",
+        t_s=2_557_440.0,
+        day=29.6,
+        distance_m=2.33e8,
+        limit_m=2.33e8,
+        message="LUMIO leaves the neighbourhood of L2 on day 29.6",
+    )
+    summary = dataclasses.replace(written.summary, availability=availability, warnings=(warning,))
+    written = dataclasses.replace(written, summary=summary)
+    read = read_summary(_write(tmp_path / "r.h5", written))
+    assert read.availability == availability and read.warnings == (warning,)
