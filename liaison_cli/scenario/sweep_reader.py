@@ -351,8 +351,9 @@ def prepare_case(payload: tuple[str, str]) -> tuple[CampaignSetup, dict[str, Any
     -------
     setup : CampaignSetup
     extra : dict
-        ``store_every_s`` (s), ``resolved_parameters`` (JSON-ready), ``scenario_text`` and
-        ``fingerprint`` (:meth:`Sweep.fingerprint` of the text).
+        ``store_every_s`` (s), ``resolved_parameters`` (JSON-ready), ``scenario_text``,
+        ``fingerprint`` (:meth:`Sweep.fingerprint` of the text) and ``scenario_fingerprint``
+        (``Scenario.fingerprint``, as ``liaison run`` stores it).
     """
     text, source = payload
     scenario = load_scenario_text(text, source)
@@ -362,6 +363,7 @@ def prepare_case(payload: tuple[str, str]) -> tuple[CampaignSetup, dict[str, Any
         "store_every_s": store_every_s,
         "resolved_parameters": campaign_parameters(scenario, setup),
         "scenario_text": text,
+        "scenario_fingerprint": scenario.fingerprint,
     }
 
 
