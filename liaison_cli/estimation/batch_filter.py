@@ -243,6 +243,20 @@ def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
     return nb, nc
 
 
+@numba.njit(cache=True)
+def _covariance_broken(P):
+    """True if a variance is not positive or an entry is not finite: the covariance is lost
+    (a diverged filter), not merely indefinite by rounding."""
+    n = P.shape[0]
+    for i in range(n):
+        if not P[i, i] > 0.0:
+            return True
+        for j in range(n):
+            if not np.isfinite(P[i, j]):
+                return True
+    return False
+
+
 # No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
@@ -539,12 +553,21 @@ def _run_filter_kernel(
                 if not active[rr]:
                     continue
                 r = r0 + rr
-                nees[r, k] = nees_out[rr]
                 if nees_out[rr] < 0.0:
-                    status[r] = STATUS_DIVERGED
-                    fail_epoch[r] = k
-                    active[rr] = False
-                    n_active -= 1
+                    # Cholesky of P failed. After days without measurements (an outage, a
+                    # long prediction) P is indefinite by rounding alone while the filter is
+                    # fine, and the next update restores it: only a non-positive variance or
+                    # a non-finite entry is a diverged run; otherwise NEES is undefined here.
+                    if _covariance_broken(Ps[rr]):
+                        nees[r, k] = nees_out[rr]
+                        status[r] = STATUS_DIVERGED
+                        fail_epoch[r] = k
+                        active[rr] = False
+                        n_active -= 1
+                    else:
+                        nees[r, k] = np.nan
+                else:
+                    nees[r, k] = nees_out[rr]
             if n_active == 0:
                 break
         for rr in range(nr):

@@ -530,12 +530,12 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
             )
     given_after = scenario.campaign.output.after_day
     arc_days = duration_s / constants.SECONDS_PER_DAY
-    if given_after is not None and not given_after < arc_days:
+    if given_after is not None and given_after * constants.SECONDS_PER_DAY > duration_s:
         issues.append(
             scenario.issue(
                 "output.after_day",
-                f"a day within the arc (below duration_s / 86400 = {arc_days:g} days): the "
-                "statistics 'after day N' need epochs after it",
+                f"a day within the arc (at most duration_s / 86400 = {arc_days:g} days): the "
+                "statistics 'after day N' need epochs from it on",
                 f"{given_after:g}",
             )
         )

@@ -45,3 +45,20 @@ def test_report_of_a_file_that_is_not_results_exits_2(tmp_path):
     result = runner.invoke(app, ["report", str(bad)])
     assert result.exit_code == 2 and "not an HDF5 file" in result.output
     assert "Traceback" not in result.output
+
+
+def test_an_output_that_cannot_be_a_directory_fails_before_drawing(tmp_path, monkeypatch):
+    """A read-only or impossible --output was a traceback after every figure was drawn."""
+
+    def must_not_draw(*args, **kwargs):
+        raise AssertionError("the report was drawn before its directory was checked")
+
+    monkeypatch.setattr("liaison_cli.report.markdown.write_report", must_not_draw)
+    results = tmp_path / "r.h5"
+    results.write_bytes(b"")  # never opened: the output is refused first
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    for output in (a_file, a_file / "sub"):
+        result = runner.invoke(app, ["report", str(results), "-o", str(output)])
+        assert result.exit_code == 2 and "error:" in result.output, result.output
+        assert "Traceback" not in result.output

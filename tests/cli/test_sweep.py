@@ -266,3 +266,44 @@ def test_list_shows_cases_seeds_and_overrides(tmp_path):
         "links[0].cadence_s": 60,
     }
     assert len({c["seed"] for c in cases.values()}) == 3
+
+
+def test_table_titles_say_the_day_and_never_a_literal_after_after_day(tmp_path):
+    """Issue 10: the spacecraft table's title printed `(after after_day)`."""
+    same = invoke(sweep_file(tmp_path), "-o", tmp_path / "s.h5", "--workers", "1")
+    assert same.exit_code == 0, same.output
+    text = " ".join(same.stdout.split())
+    assert "after after_day" not in text and text.count(f"(after day {1.0 / 48.0:g})") == 2
+    mixed = tmp_path / "mixed.yaml"
+    mixed.write_text(
+        f"name: mixed\nbase: {BASE}\nseed: 11\nruns: 2\nmode: zip\n"
+        "set: {duration_s: 3600.0, output.store_every_s: 600.0}\n"
+        "axes:\n  output.after_day: [0.01, 0.02]\nnames: [early, late]\n"
+    )
+    result = invoke(mixed, "-o", tmp_path / "m.h5", "--workers", "1")
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.stdout.split())
+    assert "after after_day" not in text and "after each case's own output.after_day" in text
+
+
+def test_a_bad_output_fails_before_any_case_runs(tmp_path, monkeypatch):
+    """A read-only or missing output directory was a traceback after the whole sweep."""
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("a case ran before the output was checked")
+
+    monkeypatch.setattr("liaison_cli.cli.sweep.run_cases", must_not_run)
+    path = sweep_file(tmp_path)
+    for output in (tmp_path / "missing" / "s.h5", tmp_path, path):
+        result = invoke(path, "-o", output)
+        assert result.exit_code == 2 and "error:" in result.output, result.output
+        assert "Traceback" not in result.output
+    assert path.read_text().startswith("name: tiny")  # the sweep file was not replaced
+
+
+def test_progress_lines_off_a_terminal_name_each_case(tmp_path):
+    result = invoke(sweep_file(tmp_path), "-o", tmp_path / "s.h5", "--workers", "1", "--json")
+    assert result.exit_code == 0, result.output
+    json.loads(result.stdout)
+    for name in ("range-60s", "range-120s", "range-rate"):
+        assert f"[liaison] case '{name}' ended" in result.stderr

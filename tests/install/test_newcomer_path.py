@@ -109,7 +109,7 @@ def test_readme_commands_in_order_leave_a_working_liaison(tmp_path):
         .replace("duration_s: 1209600.0", "duration_s: 10800.0")
         .replace("after_day: 6 ", "after_day: 0.0625 ")
     )
-    summaries = []
+    summaries, notices = [], []
     for attempt in ("compiling", "cached"):
         out = _sh(
             ["liaison", "run", str(scenario), "--runs", "3", "--json", "-o", f"{attempt}.h5"],
@@ -117,6 +117,8 @@ def test_readme_commands_in_order_leave_a_working_liaison(tmp_path):
             env=env,
         )
         summaries.append(json.loads(out.stdout))
+        notices.append("compiling the numba kernels" in out.stderr)
+    assert notices == [True, False], "the first run must say it compiles, the second not"
     installed = Path(purelib) / "liaison_cli"
     compiled = [p for p in installed.rglob("*") if p.suffix in (".nbi", ".nbc")]
     assert not compiled, f"numba wrote its cache inside the installed package: {compiled[:3]}"

@@ -6,10 +6,12 @@ scenarios/ci/ci_sweep.expected.json:
 
 * floats within a relative tolerance of 1e-6 (or 1e-9 absolute, for values near 0): the
   numbers are deterministic given the seeds, and bit-identical on one platform whatever the
-  worker or thread count (tests/cli/test_sweep.py checks that); across platforms, numba's
-  fused multiply-adds, libm and BLAS may round differently, which moves them by ~1e-12
-  relatively, far inside 1e-6, while any change of the science (a model, a default, a seed
-  derivation) moves them by 1e-4 or more;
+  worker or thread count (tests/cli/test_sweep.py checks that), while any change of the
+  science (a model, a default, a seed derivation) moves them by 1e-4 or more. Rounding alone
+  moves them far less, but not equally: dropping the filter's one fused multiply-add flag
+  (issue 10: a compiled and a cached kernel differed) moved the RMS errors by ~3e-8 and the
+  NEES means by up to 2.2e-6 (a quadratic form in P^-1, whose condition number is ~1e12), the
+  one change of rounding that has crossed the tolerance; no kernel uses fastmath flags now;
 * integers, booleans, strings and the set of keys exactly.
 
 A failure lists every number that moved, with its path, the expected and the actual value.

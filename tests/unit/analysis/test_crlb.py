@@ -203,6 +203,7 @@ def test_a_considered_bias_is_a_nuisance_parameter_of_the_bound():
     base = _short_baseline(hours=12.0, runs=1)
     text = (PAPER / "bias_considered.yaml").read_text()
     text = text.replace("duration_s: 1209600.0", "duration_s: 43200.0")
+    text = text.replace("after_day: 6 ", "after_day: 0.25 ")  # within the 12-hour arc
     biased = assemble_campaign(load_scenario_text(text))[0]
     a = campaign_crlb(base, prepare_campaign(base, n_runs=1, seed=1))
     b = campaign_crlb(biased, prepare_campaign(biased, n_runs=1, seed=1))

@@ -20,7 +20,9 @@ from liaison_cli.measurements.simulate import (
 SIGMA_RANGE_M = 2.98  # paper Table radioparam, PN ranging
 
 
-def _campaign(earth_moon, paper_states, *, runs, hours, bias_m=0.0, mode="ekf", seed=11):
+def _campaign(
+    earth_moon, paper_states, *, runs, hours, bias_m=0.0, mode="ekf", seed=11, p0_edit=None
+):
     """Truth (no dynamics error), range-only measurements every 60 s, x0 drawn from P0."""
     units = earth_moon.units
     t = np.arange(0.0, hours * 3600.0 + 1.0, 60.0)
@@ -47,6 +49,9 @@ def _campaign(earth_moon, paper_states, *, runs, hours, bias_m=0.0, mode="ekf", 
         s = sigma_b if mode == "considered" else 0.0
         C0, B, b0 = np.zeros((12, 1)), np.array([[s**2]]), np.zeros(1)
         obs_con = np.array([0])
+    if p0_edit is not None:
+        P0 = P0.copy()
+        p0_edit(P0)
     n = x0.shape[1]
     K = t.size - 1
     out = {
@@ -134,3 +139,27 @@ def test_a_bias_beyond_the_divergence_threshold_flags_the_run(earth_moon, paper_
     assert np.all(out["status"] == bf.STATUS_DIVERGED)
     assert np.all(out["fail"] == 1)
     assert np.isnan(out["err"][:, 1:]).all() and np.isfinite(out["err"][:, 0]).all()
+
+
+def test_a_covariance_indefinite_by_rounding_is_not_a_diverged_run(earth_moon, paper_states):
+    """Issue 10: after weeks of prediction (a link outage) P is indefinite by rounding while
+    every variance is positive; its Cholesky fails and the run used to be flagged diverged
+    (all 25 runs of a 90-day baseline at day 67.3). Here P0 is made indefinite so (LUMIO's vx
+    and vy with a correlation of 1.5: eigenvalue -0.5 sigma^2) with positive variances: NEES is
+    undefined (NaN) while it stays indefinite, and the run goes on."""
+
+    def correlate(P0):
+        P0[3, 4] = P0[4, 3] = 1.5 * np.sqrt(P0[3, 3] * P0[4, 4])
+
+    out = _campaign(earth_moon, paper_states, runs=2, hours=1, p0_edit=correlate)
+    assert np.all(out["status"] == bf.STATUS_OK)
+    assert np.isnan(out["nees"][:, 0]).all()
+    assert np.isfinite(out["err"]).all() and np.isfinite(out["resid"]).all()
+
+
+def test_a_negative_variance_is_a_diverged_run(earth_moon, paper_states):
+    def negative(P0):
+        P0[0, 0] = -P0[0, 0]
+
+    out = _campaign(earth_moon, paper_states, runs=2, hours=1, p0_edit=negative)
+    assert np.all(out["status"] == bf.STATUS_DIVERGED) and np.all(out["fail"] == 0)

@@ -111,8 +111,11 @@ def test_coincident_link_ends_are_refused_before_any_distance_is_divided_by():
 
 def test_after_day_beyond_the_arc_is_refused():
     """It printed numpy's `Mean of empty slice` and `NEES ... nan ... OUTSIDE`."""
-    (issue,) = _issues(_edit("after_day: 6 ", "after_day: 14 "))
-    assert issue.key_path == "output.after_day" and issue.got == "14"
+    (issue,) = _issues(_edit("after_day: 6 ", "after_day: 14.5 "))
+    assert issue.key_path == "output.after_day" and issue.got == "14.5"
+    # the arc's last day itself is within it: the statistics hold its last epoch
+    setup, _ = assemble_campaign(load_scenario_text(_edit("after_day: 6 ", "after_day: 14 ")))
+    assert setup.after_day == 14.0
 
 
 def test_after_day_defaults_to_day_6_or_half_a_shorter_arc():
