@@ -156,6 +156,9 @@ def _metrics_json(metrics) -> dict[str, Any]:
         "ranking": list(metrics.ranking),
         "n_measurements": metrics.n_measurements,
         "observables": list(metrics.observable_names),
+        "rank": metrics.rank,
+        "rank_tolerance": metrics.rank_tolerance,
+        "reason": metrics.reason or None,
     }
 
 
@@ -225,15 +228,29 @@ def _print_report(study: ObservabilityStudy, path: Path) -> None:
     console.print_table(table)
     metrics = [("all", m), *study.metrics_by_observable.items()]
     table = console.make_table(
-        "Observability metrics", ["observables", "condition number", "unobservability index"]
+        "Observability metrics",
+        ["observables", "rank", "condition number", "unobservability index"],
     )
+    n_states = len(study.state_names)
     for name, mm in metrics:
-        table.add_row(name, f"{mm.condition_number:.4e}", f"{mm.unobservability_index:.4e}")
+        table.add_row(
+            name,
+            f"{mm.rank} of {n_states}",
+            f"{mm.condition_number:.4e}",
+            f"{mm.unobservability_index:.4e}",
+        )
     console.print_table(table)
+    for name, mm in metrics:
+        if mm.reason:  # a singular or empty Gramian: why its metrics are inf or NaN
+            console.print_note(
+                f"{name}: {mm.reason} (rank tolerance {mm.rank_tolerance:.3g} of the largest "
+                "singular value of N)"
+            )
     local = study.local
-    finite = [c for c in local.condition_number if math.isfinite(c)]
+    finite = [i for i, c in enumerate(local.condition_number) if math.isfinite(c)]
     if finite:
-        best = min(range(len(local.condition_number)), key=lambda i: local.condition_number[i])
+        best = min(finite, key=lambda i: local.condition_number[i])  # NaN-safe: finite only
+        finite = [local.condition_number[i] for i in finite]
         console.print_note(
             f"Local observability, {local.window_s / 3600:g} h windows every "
             f"{local.step_s / 3600:g} h: condition number {min(finite):.3e} to {max(finite):.3e}; "

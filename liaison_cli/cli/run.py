@@ -152,6 +152,7 @@ def _json_summary(result: CampaignResult | CampaignOverview) -> dict:
             "nis_bounds_95": list(c.nis_bounds),
             "nees_inside": c.nees_inside,
             "nis_inside": c.nis_inside,
+            "nees_undefined_fraction": getattr(c, "nees_undefined_fraction", 0.0),
         },
         "filter_efficiency": {
             name: {
@@ -273,6 +274,13 @@ def _print_footer(result: CampaignResult, path: Path, figures: list[Path]) -> No
         f"{'inside' if c.nees_inside else 'OUTSIDE'}; NIS mean {c.nis_mean:.3f} "
         f"({c.nis_bounds[0]:.3f}-{c.nis_bounds[1]:.3f}) {'inside' if c.nis_inside else 'OUTSIDE'}"
     )
+    undefined = getattr(c, "nees_undefined_fraction", 0.0)
+    if undefined > 0:
+        console.print_note(
+            f"NEES undefined at {100 * undefined:.3g} % of the (run, epoch) values after day "
+            f"{s.after_day:g} (a covariance indefinite by rounding after a long prediction, "
+            "docs/design/long-arcs.md); the mean is over the others"
+        )
     for name, value in s.bias_error_rms.items():
         console.print_note(f"{name}: RMS estimation error after day {s.after_day:g} = {value:.3g}")
     if s.filter_efficiency:

@@ -1205,6 +1205,8 @@ def _read_summary(read: Reader) -> CampaignSummary:
 
     consistency = {}
     for field, (axes, _, dtype, _) in CONSISTENCY_SUMMARY_FIELDS.items():
+        if field == "nees_undefined_fraction" and not read.has(f"summary/consistency/{field}"):
+            continue  # a file written before it existed: the default, 0
         value = scalar(f"summary/consistency/{field}")
         if axes == "bound":
             consistency[field] = (float(value[0]), float(value[1]))

@@ -102,6 +102,13 @@ CONSISTENCY_SUMMARY_FIELDS: dict[str, tuple[str, str, str, str]] = {
     "nis_bounds": ("bound", "1", "float64", "95 % chi-square bounds of nis_mean"),
     "nees_inside": ("scalar", "1", "bool", "nees_mean lies within nees_bounds"),
     "nis_inside": ("scalar", "1", "bool", "nis_mean lies within nis_bounds"),
+    "nees_undefined_fraction": (
+        "scalar",
+        "1",
+        "float64",
+        "fraction of (run, epoch) NEES values after after_day that are undefined (NaN), left "
+        "out of nees_mean",
+    ),
 }
 
 #: FilterEfficiency field (analysis/crlb.py) -> (units, description); stored per spacecraft.
@@ -258,6 +265,7 @@ OPTIONAL = frozenset(
         "estimation/covariance",
         "estimation/crlb_sigmas",
         "summary/crlb_prior",
+        "summary/consistency/nees_undefined_fraction",  # absent from files before issue 10
         "measurements/parameter_names",
         "measurements/parameter_units",
         "measurements/parameter_strategies",
