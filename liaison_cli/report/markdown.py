@@ -18,9 +18,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from liaison_cli.campaign.result import CampaignResult
-from liaison_cli.errors import LiaisonError
 from liaison_cli.report import figures
-from liaison_cli.results.hdf5 import StoredCampaign, read_campaign
+from liaison_cli.results.hdf5 import (
+    StoredCampaign,
+    has_observability,
+    read_campaign,
+    read_observability,
+)
 from liaison_cli.results.sweep_file import StoredSweep, case_group, is_sweep_file, read_sweep
 
 _REPORT_NAME = "report.md"
@@ -274,20 +278,14 @@ def _trajectories_figure(w: _Writer, stored: StoredCampaign, *, shared: bool = F
 
 def _observability_figure(w: _Writer, path: Path) -> None:
     name = "Observation effectiveness (paper Figure obseff)"
-    try:
-        from liaison_cli.results.hdf5 import read_observability
-    except ImportError:  # a liaison without the observability group
-        w.skip(name, "this liaison cannot read an observability/ group")
-        return
-    try:
-        stored = read_observability(path)
-    except LiaisonError:
+    if not has_observability(path):
         w.skip(
             name,
             f"the file has no observability/ group (add one with `liaison observability "
             f"SCENARIO --output {path.name}`)",
         )
         return
+    stored = read_observability(path)  # a damaged group is an error (exit 2), not "absent"
     d = stored.datasets
     keys = (
         "effectiveness/t_s",
