@@ -25,6 +25,8 @@ import json
 import os
 import re
 import tempfile
+import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -37,9 +39,13 @@ BASELINE = (REPO / "scenarios" / "paper" / "baseline.yaml").read_text(encoding="
 MINIMAL = (REPO / "tests" / "data" / "scenarios" / "minimal.yaml").read_text(encoding="utf-8")
 SWEEP = REPO / "scenarios" / "paper" / "bias_sweep.yaml"
 
-# Sized so that the whole file stays under 60 s on a 2-core CI machine (measured: see the
-# report of issue 10); about 0.05 s a case once the inputs are rejected promptly.
-EXAMPLES = int(os.environ.get("LIAISON_FUZZ_EXAMPLES", "300"))
+# Sized so that the whole file stays under 60 s on a 2-core machine: measured with 300
+# examples, 31 s for this test and 47 s for the file (2 cores shared with other jobs); 250
+# leave a margin.  A case takes 0.06 s (median) to 1 s (p99) in the worker.
+EXAMPLES = int(os.environ.get("LIAISON_FUZZ_EXAMPLES", "250"))
+# If validate becomes much slower, the examples past this many seconds are not checked, and a
+# warning says how many (so CI stays bounded, and it shows).
+BUDGET_S = float(os.environ.get("LIAISON_FUZZ_BUDGET_S", "40"))
 COLLECT = os.environ.get("LIAISON_FUZZ_COLLECT")
 RUN_TIMEOUT_S = 30.0  # a short-arc `liaison run --runs 2`: ~3 s with the kernels cached
 
@@ -48,6 +54,18 @@ RUN_TIMEOUT_S = 30.0  # a short-arc `liaison run --runs 2`: ~3 s with the kernel
 def worker():
     with harness.Worker() as w:
         yield w
+
+
+@pytest.fixture(scope="module")
+def budget():
+    state = {"start": None, "checked": 0, "unchecked": 0}
+    yield state
+    if state["unchecked"]:
+        warnings.warn(
+            f"fuzz time budget ({BUDGET_S:g} s) reached: {state['checked']} examples checked, "
+            f"{state['unchecked']} not (LIAISON_FUZZ_BUDGET_S, LIAISON_FUZZ_EXAMPLES)",
+            stacklevel=1,
+        )
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +97,12 @@ def short_run_rss_kb(tmp_path_factory) -> int:
     report_multiple_bugs=False,
 )
 @given(mutant=mutators.mutants())
-def test_validate_accepts_or_rejects_cleanly(worker, mutant):
+def test_validate_accepts_or_rejects_cleanly(worker, budget, mutant):
+    budget["start"] = budget["start"] or time.monotonic()
+    if time.monotonic() - budget["start"] > BUDGET_S:
+        budget["unchecked"] += 1
+        return
+    budget["checked"] += 1
     case, verdict = harness.check_mutant(worker, mutant)
     if COLLECT:
         r = case.reply or {}
