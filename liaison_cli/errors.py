@@ -82,6 +82,16 @@ class ResultsFileError(InputError):
     or holding another scenario than the one given."""
 
 
+class NoMeasurementError(InputError):
+    """A campaign in which tracking windows, occultations and link closure leave no
+    measurement at all: a filter would only predict. ``availability`` maps each observable to
+    its counts (campaign.result.ObservableAvailability)."""
+
+    def __init__(self, message: str, availability: dict):
+        super().__init__(message)
+        self.availability = availability
+
+
 class PropagationError(LiaisonError):
     """The integrator could not advance (step-size underflow, non-finite state)."""
 

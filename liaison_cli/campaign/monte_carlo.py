@@ -38,7 +38,7 @@ from liaison_cli.campaign.result import (
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate
-from liaison_cli.errors import InputError
+from liaison_cli.errors import InputError, NoMeasurementError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.measurements.crosslink import predict_range
 from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear, measurement_epochs
@@ -396,10 +396,11 @@ def _no_measurement_error(setup: CampaignSetup, summary: dict[str, ObservableAva
         ]
         parts.append(f"{name}: of its {a.scheduled_epochs} epochs, " + ", ".join(causes))
     days = setup.duration_s / 86400.0
-    return InputError(
+    return NoMeasurementError(
         f"no measurement over the arc ({days:g} days): " + "; ".join(parts) + ". A filter "
         "without measurements only predicts: widen the tracking windows, remove occulting "
-        "bodies, lower the link's min_margin_db, or shorten the arc"
+        "bodies, lower the link's min_margin_db, or shorten the arc",
+        summary,
     )
 
 

@@ -12,6 +12,7 @@ from liaison_cli import __version__
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
+from liaison_cli.errors import NoMeasurementError
 from liaison_cli.results import check_output_directory, check_output_file
 from liaison_cli.results.hdf5 import CampaignOverview, write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
@@ -19,6 +20,7 @@ from liaison_cli.scenario.assemble import (
     assemble_campaign,
     campaign_parameters,
     check_campaign_memory,
+    no_measurement_issues,
 )
 
 _JSON_KEYS = (
@@ -78,7 +80,10 @@ def run(
             check_output_directory(plots_dir)
         console.announce_compilation()
         with console.progress_bar(f"campaign '{scenario.name}'", n_runs) as progress:
-            result = run_campaign(setup, n_runs=runs, seed=seed, on_progress=progress)
+            try:
+                result = run_campaign(setup, n_runs=runs, seed=seed, on_progress=progress)
+            except NoMeasurementError as exc:  # located at the links, as validate says it
+                raise no_measurement_issues(scenario, exc) from None
         with console.stage(f"writing {path}"):
             write_campaign(
                 path,
@@ -265,14 +270,24 @@ def _summary_table(result: CampaignResult):
     return table
 
 
+def _n(value: float, spec: str) -> str:
+    """``value`` formatted, or ``-`` when undefined (NaN or infinite: no run left, one run's
+    standard error, an undefined NEES)."""
+    return format(value, spec) if math.isfinite(value) else "-"
+
+
 def _print_footer(result: CampaignResult, path: Path, figures: list[Path]) -> None:
     s = result.summary
     c = s.consistency
+
+    def verdict(mean: float, inside: bool) -> str:
+        return "undefined" if not math.isfinite(mean) else ("inside" if inside else "OUTSIDE")
+
     console.print_note(
-        f"NEES mean after day {s.after_day:g}: {c.nees_mean:.2f} (95 % bounds "
+        f"NEES mean after day {s.after_day:g}: {_n(c.nees_mean, '.2f')} (95 % bounds "
         f"{c.nees_bounds[0]:.2f}-{c.nees_bounds[1]:.2f}, {c.nees_dof} states) "
-        f"{'inside' if c.nees_inside else 'OUTSIDE'}; NIS mean {c.nis_mean:.3f} "
-        f"({c.nis_bounds[0]:.3f}-{c.nis_bounds[1]:.3f}) {'inside' if c.nis_inside else 'OUTSIDE'}"
+        f"{verdict(c.nees_mean, c.nees_inside)}; NIS mean {_n(c.nis_mean, '.3f')} "
+        f"({c.nis_bounds[0]:.3f}-{c.nis_bounds[1]:.3f}) {verdict(c.nis_mean, c.nis_inside)}"
     )
     undefined = getattr(c, "nees_undefined_fraction", 0.0)
     if undefined > 0:
@@ -282,11 +297,13 @@ def _print_footer(result: CampaignResult, path: Path, figures: list[Path]) -> No
             "docs/design/long-arcs.md); the mean is over the others"
         )
     for name, value in s.bias_error_rms.items():
-        console.print_note(f"{name}: RMS estimation error after day {s.after_day:g} = {value:.3g}")
+        console.print_note(
+            f"{name}: RMS estimation error after day {s.after_day:g} = {_n(value, '.3g')}"
+        )
     if s.filter_efficiency:
         ratios = "; ".join(
-            f"{name} position {e.position:.3f} ± {e.position_standard_error:.3f}, velocity "
-            f"{e.velocity:.3f} ± {e.velocity_standard_error:.3f}"
+            f"{name} position {_n(e.position, '.3f')} ± {_n(e.position_standard_error, '.3f')}, "
+            f"velocity {_n(e.velocity, '.3f')} ± {_n(e.velocity_standard_error, '.3f')}"
             for name, e in s.filter_efficiency.items()
         )
         console.print_note(

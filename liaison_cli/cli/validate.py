@@ -14,7 +14,11 @@ from liaison_cli.scenario import (
     load_scenario,
     resolved_parameters,
 )
-from liaison_cli.scenario.assemble import assemble_campaign, check_campaign_memory
+from liaison_cli.scenario.assemble import (
+    assemble_campaign,
+    check_campaign_memory,
+    check_measurements,
+)
 from liaison_cli.scenario.sweep_reader import is_sweep_file, load_sweep
 
 _COMPONENTS = (("x", "m"), ("y", "m"), ("z", "m"), ("vx", "m/s"), ("vy", "m/s"), ("vz", "m/s"))
@@ -37,8 +41,10 @@ def validate(
     the resolved system constants, initial states and links.
 
     A scenario with links is also checked as `liaison run` would run it (cadences against the
-    arc, epoch count and memory, after_day, substeps): what validate accepts, run can run. A
-    sweep file is recognised and every one of its cases is checked.
+    arc, epoch count and memory, after_day, substeps, measurements left after tracking windows,
+    occultations and link closure): what validate accepts, run can run. A scenario without
+    links is valid here (its states are printed), but `run`, `observability` and `linkbudget`
+    need one. A sweep file is recognised and every one of its cases is checked.
     """
     with console.reporting_errors():
         if scenario_path is not None and is_sweep_file(scenario_path):
@@ -49,6 +55,11 @@ def validate(
         if scenario.links:
             setup, _ = assemble_campaign(scenario)
             size = check_campaign_memory(scenario, setup)
+            # what run does before its filter (truth, measurement availability, one run's
+            # measurements): a campaign left with no measurement is refused here too
+            console.announce_compilation()
+            with console.stage("checking the measurements over the arc"):
+                check_measurements(scenario, setup)
             resolved["campaign"] = {
                 "runs": size.n_runs,
                 "epochs": size.n_epochs,
@@ -131,6 +142,11 @@ def _print_tables(resolved: dict[str, Any]) -> None:
         sections = ", ".join(resolved["reserved_sections"])
         console.print_note(f"Kept for later validation: {sections}.")
     n, n_links = len(resolved["spacecraft"]), len(resolved["links"])
+    if not n_links:
+        console.print_note(
+            "No links: the states are valid, but `liaison run`, `observability` and "
+            "`linkbudget` need at least one crosslink (a `links:` entry)."
+        )
     console.print_note(
         f"Scenario OK: {n} spacecraft, {n_links} link{'s' if n_links != 1 else ''}, "
         f"from {resolved['source'] or 'text'}."

@@ -106,6 +106,14 @@ class HaloOrbit:
         return self.z_amplitude_nd * units.length_m
 
 
+#: Largest out-of-plane amplitude a halo target may have, nondimensional (the primaries'
+#: distance): the families of any mass ratio stay well inside it.
+MAX_Z_AMPLITUDE_ND = 1.0
+#: Jacobi constants a halo target may have: C = 2 Omega - v^2 is close to 3 near the libration
+#: points of any mass ratio (3.0681 for the paper's LUMIO state).
+JACOBI_RANGE = (0.0, 10.0)
+
+
 def design_halo(
     system: CrtbpSystem,
     *,
@@ -182,6 +190,19 @@ def design_halo(
         raise InputError(f"z_amplitude_nd must be a positive number, got {z_amplitude_nd!r}")
     if jacobi is not None and not np.isfinite(jacobi):
         raise InputError(f"jacobi must be a finite number, got {jacobi!r}")
+    # Targets no halo reaches, refused before the continuation: its residuals (value - goal)
+    # lose every digit of the value when the goal is 1e300, and the walk takes seconds.
+    if z_amplitude_nd is not None and z_amplitude_nd > MAX_Z_AMPLITUDE_ND:
+        raise InputError(
+            f"z amplitude {z_amplitude_nd:.7g} (nondimensional) is above {MAX_Z_AMPLITUDE_ND:g} "
+            "length unit, beyond any halo of the family; choose a smaller amplitude"
+        )
+    if jacobi is not None and not JACOBI_RANGE[0] < jacobi < JACOBI_RANGE[1]:
+        raise InputError(
+            f"Jacobi constant {jacobi:.7g} is outside {JACOBI_RANGE[0]:g}-{JACOBI_RANGE[1]:g}, "
+            "where no halo of the family lies; choose a Jacobi constant near that of the "
+            "libration point (liaison validate prints a state's)"
+        )
 
     sign = FAMILIES[family]
     seed = _seed_member(system, point, sign)
@@ -472,9 +493,9 @@ def _continue_to_target(
         if step is None:
             raise LiaisonError(
                 f"continuation of the {label} family stalled at {target.name} "
-                f"{target.goal + g:.6f} (x0={p[0]:.6f}, z0={p[1]:.6f}) before reaching the "
-                f"target {target.goal:.6f}; choose a target between {min(seen):.6f} and "
-                f"{max(seen):.6f}"
+                f"{target.goal + g:.7g} (x0={p[0]:.6f}, z0={p[1]:.6f}) before reaching the "
+                f"target {target.goal:.7g}; choose a target between {min(seen):.7g} and "
+                f"{max(seen):.7g}"
             )
         q, iterations = step
         _, DF_q = _half_period_map(system, q)

@@ -26,15 +26,17 @@ from liaison_cli.campaign.monte_carlo import (
     BiasRealisation,
     BiasStrategy,
     CampaignClock,
+    CampaignInputs,
     CampaignObservable,
     CampaignSetup,
     FilterSettings,
     MonteCarloSettings,
     ProcessNoiseForm,
     Requirement,
+    prepare_campaign,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
-from liaison_cli.errors import Issue, LiaisonError, ScenarioError
+from liaison_cli.errors import Issue, LiaisonError, NoMeasurementError, ScenarioError
 from liaison_cli.frames import (
     CanonicalUnits,
     Primary,
@@ -151,8 +153,32 @@ def assemble(scenario: Scenario) -> Simulation:
     simulation = Simulation(
         system=system, spacecraft=spacecraft, t_end_s=scenario.duration_s, links=links
     )
+    _check_outside_primaries(scenario, simulation)
     _check_link_ends_apart(scenario, simulation)
     return simulation
+
+
+def _check_outside_primaries(scenario: Scenario, simulation: Simulation) -> None:
+    """Refuse an initial state inside the Earth or the Moon (their mean radii): the dynamics
+    divide by the distance to each primary's centre (a state at the Earth's centre gave an
+    infinite Jacobi constant and numpy's divide-by-zero warnings)."""
+    system = simulation.system
+    issues = []
+    for i, sc in enumerate(simulation.spacecraft):
+        r_m = np.asarray(sc.state_rot_nd[:3]) * system.units.length_m
+        for body, radius_m in _BODY_RADII_M.items():
+            centre_m = primary_position_rot_nd(body, system.mass_ratio) * system.units.length_m
+            distance_m = float(np.linalg.norm(r_m - centre_m))
+            if distance_m < radius_m:
+                issues.append(
+                    scenario.issue(
+                        f"spacecraft[{i}].initial_state",
+                        f"a state outside the {body.value} (mean radius {radius_m:g} m)",
+                        f"{distance_m:.6g} m from its centre",
+                    )
+                )
+    if issues:
+        raise ScenarioError(issues)
 
 
 #: Closest the two ends of a link may start, m: a crosslink needs a distance (its budget and
@@ -252,10 +278,12 @@ def _resolve(
         case HaloState():
             state_rot_nd, halo_period_s = _design_halo(source, system, scenario, path)
     state_rot_nd.setflags(write=False)
+    with np.errstate(divide="ignore", invalid="ignore"):  # inf at a primary's centre, which
+        jacobi = float(system.jacobi_constant(state_rot_nd))  # assemble then refuses
     return ResolvedSpacecraft(
         name=name,
         state_rot_nd=state_rot_nd,
-        jacobi=float(system.jacobi_constant(state_rot_nd)),
+        jacobi=jacobi,
         source=source,
         halo_period_s=halo_period_s,
     )
@@ -544,12 +572,68 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
             scenario.issue(
                 "filter.substeps",
                 f"at most {MAX_SUBSTEPS} fixed steps per measurement interval",
-                str(setup.filter.substeps),
+                _count(setup.filter.substeps),
                 "substeps split each interval of the filter's fixed-step DOP853 propagation "
                 "(docs/design/propagator.md); the paper scenarios use 1",
             )
         )
     return issues
+
+
+def check_measurements(scenario: Scenario, setup: CampaignSetup) -> CampaignInputs:
+    """Return what the campaign feeds its filter for one run (campaign.monte_carlo
+    prepare_campaign: the truth, the measurements left by tracking windows, occultations and
+    link closure); raise a ScenarioError located at each link when none is left, as ``run``
+    would refuse it (``validate`` calls this so that it accepts what ``run`` runs)."""
+    try:
+        return prepare_campaign(setup, n_runs=1, seed=setup.monte_carlo.seed)
+    except NoMeasurementError as exc:
+        raise no_measurement_issues(scenario, exc) from None
+
+
+def no_measurement_issues(scenario: Scenario, exc: NoMeasurementError) -> ScenarioError:
+    """The ScenarioError of a campaign left without measurements, one issue per link."""
+    issues = []
+    for i, link in enumerate(scenario.links):
+        mine = [(n, a) for n, a in exc.availability.items() if n.startswith(link.name + ".")]
+        lost = [f"{name.removeprefix(link.name + '.')}: {_losses_text(a)}" for name, a in mine]
+        # the key of the cause that removed most epochs: the one to change
+        epochs = {key: sum(getattr(a, cause).epochs for _, a in mine) for cause, key in _CAUSE_KEYS}
+        key = max(epochs, key=epochs.get) if any(epochs.values()) else "cadence_s"
+        issues.append(
+            scenario.issue(
+                f"links[{i}].{key}",
+                "a link that measures at least once over the arc (a filter without "
+                "measurements only predicts)",
+                "; ".join(lost) or "no measurement",
+                "widen tracking_windows_s, drop occultation_bodies, lower min_margin_db, "
+                "or shorten duration_s",
+            )
+        )
+    return ScenarioError(issues)
+
+
+#: Each cause of lost measurements and the link key that sets it.
+_CAUSE_KEYS = (
+    ("tracking_windows", "tracking_windows_s"),
+    ("occultation", "occultation_bodies"),
+    ("link_closure", "min_margin_db"),
+)
+
+
+def _losses_text(a: Any) -> str:
+    if a.scheduled_epochs == 0:
+        return f"no epoch on its {a.cadence_s:g} s cadence"
+    causes = [
+        f"{loss.epochs} {what}"
+        for loss, what in (
+            (a.tracking_windows, "outside its tracking windows"),
+            (a.occultation, "occulted"),
+            (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
+        )
+        if loss.epochs
+    ]
+    return f"of its {a.scheduled_epochs} epochs, " + ", ".join(causes)
 
 
 def _count(n: int) -> str:

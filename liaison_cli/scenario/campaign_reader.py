@@ -8,7 +8,17 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from liaison_cli.scenario.checks import MISSING, Reader, describe, join_path
+from liaison_cli.scenario.checks import (
+    MAX_CLOCK_DRIFT,
+    MAX_CLOCK_OFFSET_S,
+    MAX_POSITION_M,
+    MAX_VELOCITY_M_S,
+    MISSING,
+    Reader,
+    describe,
+    join_path,
+    within,
+)
 from liaison_cli.scenario.model import (
     BiasSectionSettings,
     CampaignSettings,
@@ -28,6 +38,12 @@ def _positive(x: float) -> bool:
 
 def _non_negative(x: float) -> bool:
     return x >= 0.0
+
+
+#: Largest process noise, m/s^2 (paper form) or m^2/s^3 (continuous).
+MAX_PROCESS_NOISE = 1.0
+_POSITION = within(0.0, MAX_POSITION_M, low_open=True)
+_VELOCITY = within(0.0, MAX_VELOCITY_M_S, low_open=True)
 
 
 def _integer(r: Reader, m: dict, path: str, key: str, expected: str, low: int) -> int | None:
@@ -82,10 +98,14 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
         a = r.mapping(m["a_priori_sigma"], p, ("position_m", "velocity_m_s"))
         if a is not None:
             out["position_sigma_m"] = r.number(
-                a, p, "position_m", "a positive sigma (m)", _positive
+                a, p, "position_m", f"a positive sigma up to {MAX_POSITION_M:g} (m)", _POSITION
             )
             out["velocity_sigma_m_s"] = r.number(
-                a, p, "velocity_m_s", "a positive sigma (m/s)", _positive
+                a,
+                p,
+                "velocity_m_s",
+                f"a positive sigma up to {MAX_VELOCITY_M_S:g} (m/s)",
+                _VELOCITY,
             )
     if "process_noise" in m:
         p = join_path(path, "process_noise")
@@ -102,7 +122,12 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
                 else:
                     unit = "m/s^2" if form == "paper" else "m^2/s^3"
                     out["process_noise"] = r.number(
-                        pn, p, key, f"a process noise >= 0 ({unit})", _non_negative
+                        pn,
+                        p,
+                        key,
+                        f"a process noise from 0 to {MAX_PROCESS_NOISE:g} ({unit}; the Moon's "
+                        "pull at 10,000 km is 0.05 m/s^2)",
+                        within(0.0, MAX_PROCESS_NOISE),
                     )
                 out["process_noise_form"] = form
     if "substeps" in m:
@@ -141,17 +166,31 @@ def _read_bias(r: Reader, value: Any) -> BiasSectionSettings | None:
     out: dict[str, Any] = {
         "strategy": r.choice(m, path, "strategy", strategies),
         "realisation": r.choice(m, path, "realisation", ("fixed", "gaussian")),
-        "sigma_range_m": r.number(m, path, "sigma_range_m", "a positive sigma (m)", _positive),
+        "sigma_range_m": r.number(
+            m, path, "sigma_range_m", f"a positive sigma up to {MAX_POSITION_M:g} (m)", _POSITION
+        ),
         "sigma_range_rate_m_s": r.number(
-            m, path, "sigma_range_rate_m_s", "a positive sigma (m/s)", _positive
+            m,
+            path,
+            "sigma_range_rate_m_s",
+            f"a positive sigma up to {MAX_VELOCITY_M_S:g} (m/s)",
+            _VELOCITY,
         ),
         "clock_strategy": r.choice(m, path, "clock_strategy", strategies),
         "clock_realisation": r.choice(m, path, "clock_realisation", ("fixed", "gaussian")),
         "sigma_clock_offset_s": r.number(
-            m, path, "sigma_clock_offset_s", "a positive clock-offset sigma (s)", _positive
+            m,
+            path,
+            "sigma_clock_offset_s",
+            f"a positive clock-offset sigma up to {MAX_CLOCK_OFFSET_S:g} (s)",
+            within(0.0, MAX_CLOCK_OFFSET_S, low_open=True),
         ),
         "sigma_clock_drift_s_per_s": r.number(
-            m, path, "sigma_clock_drift_s_per_s", "a positive clock-drift sigma (s/s)", _positive
+            m,
+            path,
+            "sigma_clock_drift_s_per_s",
+            f"a positive clock-drift sigma up to {MAX_CLOCK_DRIFT:g} (s/s)",
+            within(0.0, MAX_CLOCK_DRIFT, low_open=True),
         ),
     }
     if len(r.issues) > n_before:
@@ -174,10 +213,18 @@ def _read_monte_carlo(r: Reader, value: Any) -> MonteCarloSectionSettings | None
         e = r.mapping(m["initial_error"], p, ("position_m", "velocity_m_s"))
         if e is not None:
             out["initial_position_error_m"] = r.number(
-                e, p, "position_m", "a 1-sigma per axis >= 0 (m)", _non_negative
+                e,
+                p,
+                "position_m",
+                f"a 1-sigma per axis from 0 to {MAX_POSITION_M:g} (m)",
+                within(0.0, MAX_POSITION_M),
             )
             out["initial_velocity_error_m_s"] = r.number(
-                e, p, "velocity_m_s", "a 1-sigma per axis >= 0 (m/s)", _non_negative
+                e,
+                p,
+                "velocity_m_s",
+                f"a 1-sigma per axis from 0 to {MAX_VELOCITY_M_S:g} (m/s)",
+                within(0.0, MAX_VELOCITY_M_S),
             )
     if len(r.issues) > n_before:
         return None

@@ -51,6 +51,28 @@ MAX_NUMBER_CHARS = 100
 _NUMBER_START = re.compile(r"[-+]?(\.?[0-9])")
 
 
+# Ranges of the quantities a navigation scenario describes (issue 10's fuzz: 1e300 m initial
+# errors, 1 s/s clock drifts and 1e-300 m reference distances were accepted and ended in NaN).
+# Far beyond any mission, inside what the filter's float64 arithmetic can carry.
+#: Largest position error, sigma or bias, m: 100,000 km, a quarter of the Earth-Moon distance.
+MAX_POSITION_M = 1.0e8
+#: Largest velocity error, sigma or bias, m/s.
+MAX_VELOCITY_M_S = 1.0e3
+#: Largest clock offset or its sigma, s (c x 1 s is 300,000 km).
+MAX_CLOCK_OFFSET_S = 1.0
+#: Largest clock drift or its sigma, s/s.
+MAX_CLOCK_DRIFT = 1.0e-3
+#: Smallest reference distance of a link-budget quantity, m.
+MIN_REFERENCE_DISTANCE_M = 1.0
+
+
+def within(low: float, high: float, *, low_open: bool = False) -> Callable[[float], bool]:
+    """A check ``low <= x <= high`` (``low < x`` with ``low_open``) for :meth:`Reader.number`."""
+    if low_open:
+        return lambda x: low < x <= high
+    return lambda x: low <= x <= high
+
+
 class LimitExceeded(Exception):
     """A file goes beyond one of the limits above; reading it stops at once (the reader turns
     this into the single issue it carries)."""
@@ -63,6 +85,8 @@ class LimitExceeded(Exception):
 def join_path(path: str, key: str | int) -> str:
     if isinstance(key, int):
         return f"{path}[{key}]"
+    if key == "":  # an empty key (`"": x`) is shown as such, not as its parent
+        key = '""'
     return f"{path}.{key}" if path else key
 
 
@@ -203,7 +227,11 @@ class Reader:
         if tag == "timestamp":
             return node.value  # kept as written, e.g. epoch_tdb, and checked by its reader
         if node.tag.startswith(_CORE_TAG) and tag in ("null", "bool", "int", "float", "str"):
-            return loader.construct_object(node)
+            try:
+                return loader.construct_object(node)
+            except (ValueError, KeyError, TypeError, yaml.YAMLError):  # `!!int abc`
+                self.add(path, f"a valid {tag} for the tag !!{tag}", quote(node.value))
+                return None
         self.add(path, "a plain YAML value", f"the tag {node.tag}")
         return None
 

@@ -16,7 +16,20 @@ from liaison_cli.frames import Primary
 from liaison_cli.measurements import link_budget, radiometric
 from liaison_cli.measurements.link_model import OBSERVABLES, NoiseDistance, RangingMethod
 from liaison_cli.measurements.radiometric import LegCombination
-from liaison_cli.scenario.checks import MISSING, NAME_TEXT, Reader, describe, join_path, listing
+from liaison_cli.scenario.checks import (
+    MAX_CLOCK_DRIFT,
+    MAX_CLOCK_OFFSET_S,
+    MAX_POSITION_M,
+    MAX_VELOCITY_M_S,
+    MIN_REFERENCE_DISTANCE_M,
+    MISSING,
+    NAME_TEXT,
+    Reader,
+    describe,
+    join_path,
+    listing,
+    within,
+)
 from liaison_cli.scenario.model import (
     DopplerSettings,
     LegSettings,
@@ -39,7 +52,10 @@ def _non_negative(x: float) -> bool:
 
 
 _FREQUENCY: Check = ("a positive frequency (Hz)", _positive)
-_DISTANCE: Check = ("a positive distance (m)", _positive)
+_DISTANCE: Check = (
+    f"a reference distance of at least {MIN_REFERENCE_DISTANCE_M:g} m",
+    lambda x: x >= MIN_REFERENCE_DISTANCE_M,
+)
 _LOSS: Check = ("a loss >= 0 (dB)", _non_negative)
 
 _LINK_REQUIRED = ("initiator", "transponder")
@@ -398,8 +414,20 @@ def _read_sigma(
     if "noise_distance" in m:
         noise = r.choice(m, path, "noise_distance", tuple(n.value for n in NoiseDistance))
     _check_observable_keys(r, m, path, measurements)
-    range_m = r.number(m, path, "range_m", "a positive range sigma (m)", _positive)
-    rate_m_s = r.number(m, path, "range_rate_m_s", "a positive range-rate sigma (m/s)", _positive)
+    range_m = r.number(
+        m,
+        path,
+        "range_m",
+        f"a positive range sigma up to {MAX_POSITION_M:g} (m)",
+        within(0.0, MAX_POSITION_M, low_open=True),
+    )
+    rate_m_s = r.number(
+        m,
+        path,
+        "range_rate_m_s",
+        f"a positive range-rate sigma up to {MAX_VELOCITY_M_S:g} (m/s)",
+        within(0.0, MAX_VELOCITY_M_S, low_open=True),
+    )
     bad_range = "range_m" in m and range_m is None
     bad_rate = "range_rate_m_s" in m and rate_m_s is None
     if noise is None or bad_range or bad_rate:
@@ -416,9 +444,25 @@ def _read_bias(
     if m is None:
         return None
     _check_observable_keys(r, m, path, measurements)
-    range_m = r.number(m, path, "range_m", "a finite range bias (m)") if "range_m" in m else 0.0
+    range_m = (
+        r.number(
+            m,
+            path,
+            "range_m",
+            f"a range bias within +-{MAX_POSITION_M:g} (m)",
+            within(-MAX_POSITION_M, MAX_POSITION_M),
+        )
+        if "range_m" in m
+        else 0.0
+    )
     rate_m_s = (
-        r.number(m, path, "range_rate_m_s", "a finite range-rate bias (m/s)")
+        r.number(
+            m,
+            path,
+            "range_rate_m_s",
+            f"a range-rate bias within +-{MAX_VELOCITY_M_S:g} (m/s)",
+            within(-MAX_VELOCITY_M_S, MAX_VELOCITY_M_S),
+        )
         if "range_rate_m_s" in m
         else 0.0
     )
@@ -433,9 +477,25 @@ def _read_clock(r: Reader, value: Any, path: str) -> tuple[float | None, float |
     m = r.mapping(value, path, (), ("offset_s", "drift_s_per_s"))
     if m is None:
         return None
-    offset = r.number(m, path, "offset_s", "a finite clock offset (s)") if "offset_s" in m else 0.0
+    offset = (
+        r.number(
+            m,
+            path,
+            "offset_s",
+            f"a clock offset within +-{MAX_CLOCK_OFFSET_S:g} (s)",
+            within(-MAX_CLOCK_OFFSET_S, MAX_CLOCK_OFFSET_S),
+        )
+        if "offset_s" in m
+        else 0.0
+    )
     drift = (
-        r.number(m, path, "drift_s_per_s", "a finite clock drift (s/s)")
+        r.number(
+            m,
+            path,
+            "drift_s_per_s",
+            f"a clock drift within +-{MAX_CLOCK_DRIFT:g} (s/s)",
+            within(-MAX_CLOCK_DRIFT, MAX_CLOCK_DRIFT),
+        )
         if "drift_s_per_s" in m
         else 0.0
     )

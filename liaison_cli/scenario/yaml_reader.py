@@ -54,6 +54,12 @@ from liaison_cli.scenario.observability_reader import read_observability
 #: and every grid over the arc is sized from it.
 MAX_DURATION_S = 100 * 365.25 * 86400.0
 
+#: Largest components of a rotating nondimensional state: 10 primaries' distances (3.8 million
+#: km for the Earth-Moon system) and 100 velocity units (102 km/s): beyond, not a state of the
+#: three-body system.
+_MAX_ROTATING_POSITION_ND = 10.0
+_MAX_ROTATING_VELOCITY_ND = 100.0
+
 #: Top-level sections accepted and kept raw for the issues that will own them.
 RESERVED_SECTIONS = ("measurements",)
 _TOP_REQUIRED = ("name", "duration_s", "dynamics", "spacecraft")
@@ -374,9 +380,19 @@ def _read_epoch(r: Reader, top: dict) -> str | None:
 
 def _read_dynamics(r: Reader, value: Any) -> DynamicsSettings | None:
     checks = {
-        "mass_ratio": ("a mass ratio m2 / (m1 + m2) in (0, 0.5]", lambda x: 0 < x <= 0.5),
-        "length_unit_m": ("a positive length unit (m)", lambda x: x > 0),
-        "time_unit_s": ("a positive time unit (s)", lambda x: x > 0),
+        "mass_ratio": (
+            "a mass ratio m2 / (m1 + m2) from 1e-10 to 0.5 (Sun-Earth 3.0e-6, Earth-Moon 0.0122)",
+            lambda x: 1e-10 <= x <= 0.5,
+        ),
+        "length_unit_m": (
+            "a length unit from 1e6 to 1e13 m (the primaries' distance: Mars-Phobos 9.4e6, "
+            "Earth-Moon 3.8e8, Sun-Earth 1.5e11)",
+            lambda x: 1e6 <= x <= 1e13,
+        ),
+        "time_unit_s": (
+            "a time unit from 1e2 to 1e10 s (1 / the primaries' angular rate: Earth-Moon 3.75e5)",
+            lambda x: 1e2 <= x <= 1e10,
+        ),
     }
     m = r.mapping(value, "dynamics", ("model",), ("system", *checks))
     if m is None:
@@ -455,7 +471,18 @@ def _read_rotating(r: Reader, m: dict, path: str) -> RotatingState | None:
             expected = "a list of 6 numbers [x, y, z, vx, vy, vz] (rotating frame, nondimensional)"
             r.add(state_path, expected, describe(state))
         return None
-    values = [r.number(state, state_path, i, "a finite number (nondimensional)") for i in range(6)]
+    bounds = [_MAX_ROTATING_POSITION_ND] * 3 + [_MAX_ROTATING_VELOCITY_ND] * 3
+    values = [
+        r.number(
+            state,
+            state_path,
+            i,
+            f"a number within +-{bound:g} (nondimensional, in "
+            f"{'length' if i < 3 else 'velocity'} units)",
+            lambda x, b=bound: -b <= x <= b,
+        )
+        for i, bound in enumerate(bounds)
+    ]
     if None in values:
         return None
     return RotatingState(state_rot_nd=tuple(values))

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 
 from liaison_cli.campaign import sweep as campaign_sweep
 from liaison_cli.cli import app
+from liaison_cli.errors import PropagationError
 from liaison_cli.results import read_campaign
 from liaison_cli.results.sweep_file import case_group, parts_directory, read_sweep
 
@@ -215,28 +216,49 @@ def test_killed_sweep_process_resumes_to_the_same_file(tmp_path):
     assert_same_content(reference, out)
 
 
-def test_a_failed_case_is_reported_in_table_file_and_exit_code(tmp_path):
-    """LPF started at the Moon's centre: its truth cannot be integrated. The case fails in its
-    worker, is marked failed in the table and the file, and the other case finishes."""
+def test_a_failed_case_is_reported_in_table_file_and_exit_code(tmp_path, monkeypatch):
+    """A case whose campaign fails in its lane (here its truth integration, made to fail: a
+    state at the Moon's centre, which used to do it, is now refused by validation) is marked
+    failed in the table and the file, and the other case finishes."""
+    real_run_campaign = campaign_sweep.run_campaign
+
+    def failing(setup, **kwargs):
+        if setup.name.endswith(":crash"):
+            raise PropagationError("integration failed at t_s=0 (step size underflow)")
+        return real_run_campaign(setup, **kwargs)
+
+    monkeypatch.setattr(campaign_sweep, "run_campaign", failing)
     path = tmp_path / "fail.yaml"
     path.write_text(
         f"name: fail\nbase: {BASE}\nruns: 2\nset: {{duration_s: 3600.0, output.after_day: 0.01}}\n"
-        "axes:\n  spacecraft[1].initial_state:\n"
-        "    ok: {type: rotating_nd, state: [0.98512134, 0.00147649, 0.00492546, -0.8732973, "
-        "-1.61190048, 0.0]}\n"
-        "    crash: {type: rotating_nd, state: [0.98785, 0.0, 0.0, 0.0, 0.0, 0.0]}\n"
+        "axes:\n  links[0].cadence_s: {ok: 60.0, crash: 120.0}\n"
     )
     out = tmp_path / "f.h5"
-    result = invoke(path, "-o", out, "--workers", "2")
+    result = invoke(path, "-o", out, "--workers", "1")
     assert result.exit_code == 1, result.output
     assert "FAILED" in result.stdout and "PropagationError" in result.stdout
     records = {r.name: r for r in read_sweep(out).cases}
     assert records["ok"].ok and records["crash"].status == "failed"
     assert "PropagationError" in records["crash"].error
-    as_json = invoke(path, "-o", out, "--json")  # the ok case resumed, the failed one retried
+    as_json = invoke(path, "-o", out, "--json", "--workers", "1")  # ok resumed, crash retried
     assert as_json.exit_code == 1
     cases = json.loads(as_json.stdout)["cases"]
     assert cases["crash"]["status"] == "failed" and cases["ok"]["runs"] == 2
+
+
+def test_a_case_that_cannot_run_is_refused_before_the_sweep(tmp_path):
+    """A case validation refuses (LPF at the Moon's centre) stops the sweep before any case
+    runs, located at the sweep file's line of its override."""
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        f"name: bad\nbase: {BASE}\nruns: 2\nset: {{duration_s: 3600.0, output.after_day: 0.01}}\n"
+        "axes:\n  spacecraft[1].initial_state:\n"
+        "    crash: {type: rotating_nd, state: [0.98785, 0.0, 0.0, 0.0, 0.0, 0.0]}\n"
+    )
+    result = invoke(path, "-o", tmp_path / "b.h5")
+    assert result.exit_code == 2, result.output
+    assert f"{path}:7" in result.output and "outside the moon" in result.output
+    assert not (tmp_path / "b.h5").exists()
 
 
 @pytest.mark.parametrize(

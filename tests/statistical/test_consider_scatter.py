@@ -23,6 +23,7 @@ def test_considered_bias_covariance_matches_error_scatter(tmp_path):
     3-D RMS of each spacecraft at the end of a 2-day arc."""
     text = (PAPER / "bias_considered.yaml").read_text()
     text = text.replace("duration_s: 1209600.0", "duration_s: 172800.0")
+    text = text.replace("after_day: 6 ", "after_day: 1 ")  # within the 2-day arc
     text = text.replace("bias: {range_m: 10.0}", "bias: {range_m: 0.0}")
     text = text.replace("  sigma_range_m: 10.0", "  sigma_range_m: 10.0\n  realisation: gaussian")
     # initial errors drawn from the filter's own a-priori covariance (1 km, 1 cm/s per axis)
