@@ -133,3 +133,60 @@ def test_substeps_beyond_the_bound_are_refused():
     assert issue.key_path == "filter.substeps" and str(MAX_SUBSTEPS) in issue.expected
     setup, _ = assemble_campaign(load_scenario_text(_edit("substeps: 1 ", "substeps: 1000 ")))
     assert setup.filter.substeps == MAX_SUBSTEPS
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key_path"),
+    [
+        ("state: [1.1473302, 0.0, -0.15142308, 0.0, -0.21994554, 0.0]",
+         "state: [1.0e300, 0.0, -0.15142308, 0.0, -0.21994554, 0.0]",
+         "spacecraft[0].initial_state.state[0]"),
+        ("system: earth_moon}", "system: earth_moon, time_unit_s: 1.0e-300}",
+         "dynamics.time_unit_s"),
+        ("system: earth_moon}", "system: earth_moon, length_unit_m: 1.0e-300}",
+         "dynamics.length_unit_m"),
+        ("system: earth_moon}", "system: earth_moon, mass_ratio: 1.0e-300}", "dynamics.mass_ratio"),
+        ("{position_m: 500.0, velocity_m_s: 0.001}", "{position_m: 1.0e300, velocity_m_s: 0.001}",
+         "monte_carlo.initial_error.position_m"),
+        ("{position_m: 500.0, velocity_m_s: 0.001}", "{position_m: 500.0, velocity_m_s: 1.0e30}",
+         "monte_carlo.initial_error.velocity_m_s"),
+        ("{position_m: 1000.0, velocity_m_s: 0.01}", "{position_m: 1.0e9, velocity_m_s: 0.01}",
+         "filter.a_priori_sigma.position_m"),
+        ("sigma_m_s2: 0.0}", "sigma_m_s2: 1.0e300}", "filter.process_noise.sigma_m_s2"),
+        ("reference_distance_m: 89000.0e3\n        chip",
+         "reference_distance_m: 1.0e-300\n        chip",
+         "links[0].ranging.pn.reference_distance_m"),
+    ],
+)  # fmt: skip
+def test_values_beyond_any_mission_are_refused_at_their_key(old, new, key_path):
+    """Issue 10's fuzz: such values were accepted and ended in NaN or numpy warnings."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_text(_edit(old, new), source="f.yaml")
+    assert key_path in [issue.key_path for issue in info.value.issues]
+
+
+def test_a_state_inside_the_earth_is_refused():
+    earth = "state: [-0.01215, 0.0, 0.0, 0.0, 0.0, 0.0]"  # the Earth's centre (mu = 0.01215)
+    text = _edit("state: [1.1473302, 0.0, -0.15142308, 0.0, -0.21994554, 0.0]", earth)
+    with pytest.raises(ScenarioError) as info:
+        assemble(load_scenario_text(text))
+    (issue,) = info.value.issues
+    assert issue.key_path == "spacecraft[0].initial_state" and "outside the earth" in issue.expected
+
+
+def test_a_link_that_never_measures_is_refused_at_the_key_that_removed_its_epochs():
+    """The link measures only inside a 10 s window between its 60 s epochs: `run` refused
+    it after `validate` accepted it."""
+    from liaison_cli.scenario.assemble import check_measurements
+
+    text = _edit("cadence_s: 60.0 ", "cadence_s: 60.0\n    tracking_windows_s: [[10.0, 20.0]]\n")
+    text = text.replace("duration_s: 1209600.0", "duration_s: 14400.0").replace(
+        "after_day: 6 ", "after_day: 0.1 "
+    )
+    scenario = load_scenario_text(text)
+    setup, _ = assemble_campaign(scenario)
+    with pytest.raises(ScenarioError) as info:
+        check_measurements(scenario, setup)
+    (issue,) = info.value.issues
+    assert issue.key_path == "links[0].tracking_windows_s"
+    assert "of its 240 epochs, 240 outside its tracking windows" in issue.got
