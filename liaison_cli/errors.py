@@ -93,7 +93,17 @@ class NoMeasurementError(InputError):
 
 
 class PropagationError(LiaisonError):
-    """The integrator could not advance (step-size underflow, non-finite state)."""
+    """The integrator could not advance (step-size underflow, non-finite state).
+
+    ``member`` is the index of the first failed trajectory in the propagated batch (for a
+    campaign's truth: the spacecraft), ``t`` the time it failed at, in the propagator's units;
+    None when unknown.
+    """
+
+    def __init__(self, message: str, *, member: int | None = None, t: float | None = None):
+        super().__init__(message)
+        self.member = member
+        self.t = t
 
 
 class FilterDivergence(LiaisonError):

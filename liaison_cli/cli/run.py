@@ -12,7 +12,7 @@ from liaison_cli import __version__
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
-from liaison_cli.errors import NoMeasurementError
+from liaison_cli.errors import NoMeasurementError, PropagationError
 from liaison_cli.results import check_output_directory, check_output_file
 from liaison_cli.results.hdf5 import CampaignOverview, write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
@@ -21,6 +21,7 @@ from liaison_cli.scenario.assemble import (
     campaign_parameters,
     check_campaign_memory,
     no_measurement_issues,
+    truth_propagation_issue,
 )
 
 _JSON_KEYS = (
@@ -84,6 +85,10 @@ def run(
                 result = run_campaign(setup, n_runs=runs, seed=seed, on_progress=progress)
             except NoMeasurementError as exc:  # located at the links, as validate says it
                 raise no_measurement_issues(scenario, exc) from None
+            except PropagationError as exc:
+                if exc.member is None:  # not the truth: a failure of the run, exit 1
+                    raise
+                raise truth_propagation_issue(scenario, setup, exc) from None
         with console.stage(f"writing {path}"):
             write_campaign(
                 path,

@@ -668,7 +668,9 @@ def propagate_nd(
         raise PropagationError(
             f"integration failed for batch member {b} of {flat.shape[0]} at t={fail_time[b]:.9g} "
             f"({_STATUS_TEXT.get(int(status[b]), 'unknown')}); check initial_state (a collision "
-            "with a primary?) or loosen rtol/atol"
+            "with a primary?) or loosen rtol/atol",
+            member=b,
+            t=float(fail_time[b]),
         )
     states = states.reshape(batch_shape + (grid.size, 6))
     stms_out = stms.reshape(batch_shape + (grid.size, 6, 6)) if with_stm else None

@@ -36,7 +36,13 @@ from liaison_cli.campaign.monte_carlo import (
     prepare_campaign,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
-from liaison_cli.errors import Issue, LiaisonError, NoMeasurementError, ScenarioError
+from liaison_cli.errors import (
+    Issue,
+    LiaisonError,
+    NoMeasurementError,
+    PropagationError,
+    ScenarioError,
+)
 from liaison_cli.frames import (
     CanonicalUnits,
     Primary,
@@ -589,6 +595,33 @@ def check_measurements(scenario: Scenario, setup: CampaignSetup) -> CampaignInpu
         return prepare_campaign(setup, n_runs=1, seed=setup.monte_carlo.seed)
     except NoMeasurementError as exc:
         raise no_measurement_issues(scenario, exc) from None
+    except PropagationError as exc:
+        raise truth_propagation_issue(scenario, setup, exc) from None
+
+
+def truth_propagation_issue(
+    scenario: Scenario, setup: CampaignSetup, exc: PropagationError
+) -> ScenarioError:
+    """The ScenarioError of a truth that cannot be integrated (a fall into a primary),
+    located at the spacecraft's initial state (``exc.member`` is its index in the batch)."""
+    n = len(setup.spacecraft)
+    i = exc.member if exc.member is not None and 0 <= exc.member < n else None
+    when = ""
+    if exc.t is not None:
+        when = f" on day {exc.t * setup.system.units.time_s / constants.SECONDS_PER_DAY:.4g}"
+    key = f"spacecraft[{i}].initial_state" if i is not None else "spacecraft"
+    who = setup.spacecraft[i] if i is not None else "a spacecraft"
+    return ScenarioError(
+        [
+            scenario.issue(
+                key,
+                "an initial state whose trajectory can be integrated over the arc",
+                f"{who}'s truth stops{when}: {exc}",
+                "it most likely falls into a primary: check the state, its central body's GM "
+                "and the duration",
+            )
+        ]
+    )
 
 
 def no_measurement_issues(scenario: Scenario, exc: NoMeasurementError) -> ScenarioError:

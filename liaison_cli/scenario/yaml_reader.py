@@ -504,7 +504,13 @@ def _read_keplerian(r: Reader, m: dict, path: str) -> KeplerianState | None:
     )
     gm_m3_s2, radius_m = _BODIES[Primary(body_name)] if body_name else (None, None)
     if "gm_m3_s2" in m:
-        gm_m3_s2 = r.number(m, path, "gm_m3_s2", "a positive GM (m^3/s^2)", lambda x: x > 0)
+        gm_m3_s2 = r.number(
+            m,
+            path,
+            "gm_m3_s2",
+            "a GM from 1e3 to 1e21 m^3/s^2 (the Moon 4.9e12, the Sun 1.3e20)",
+            lambda x: 1e3 <= x <= 1e21,
+        )
     if radius_m is not None and a is not None and e is not None and a * (1 - e) <= radius_m:
         # Catches elements typed in km: 5737.4 "m" has its periapsis deep inside the Moon.
         r.add(

@@ -190,3 +190,22 @@ def test_a_link_that_never_measures_is_refused_at_the_key_that_removed_its_epoch
     (issue,) = info.value.issues
     assert issue.key_path == "links[0].tracking_windows_s"
     assert "of its 240 epochs, 240 outside its tracking windows" in issue.got
+
+
+def test_a_truth_that_falls_into_the_moon_is_located_at_its_initial_state():
+    """LPF's elements converted with a GM of 1e3 m^3/s^2 give it almost no velocity: it falls
+    into the Moon within a day, and the integrator stops (the fuzz: exit 1, no location)."""
+    from liaison_cli.scenario.assemble import check_measurements
+
+    text = _edit(
+        "      true_anomaly_deg: 0.0", "      true_anomaly_deg: 0.0\n      gm_m3_s2: 1.0e3"
+    )
+    text = text.replace("duration_s: 1209600.0", "duration_s: 86400.0").replace(
+        "after_day: 6 ", "after_day: 0.5 "
+    )
+    scenario = load_scenario_text(text)
+    setup, _ = assemble_campaign(scenario)
+    with pytest.raises(ScenarioError) as info:
+        check_measurements(scenario, setup)
+    (issue,) = info.value.issues
+    assert issue.key_path == "spacecraft[1].initial_state" and "LPF's truth stops" in issue.got
