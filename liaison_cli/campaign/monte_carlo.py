@@ -762,6 +762,7 @@ def run_campaign(
     seed: int | None = None,
     chunk_runs: int | None = None,
     on_progress: Callable[[int, int], None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
 ) -> CampaignResult:
     """Run the Monte Carlo campaign and return its result (campaign/result.py).
 
@@ -774,11 +775,18 @@ def run_campaign(
         on it.
     on_progress
         Called with ``(runs_done, n_runs)`` after each chunk.
+    on_stage
+        Called with a short description as each stage starts: ``"truth and measurements"``,
+        ``"filter"``, ``"Cramér-Rao bound and statistics"`` (the last takes about half the
+        time of a year-long arc).
     """
     start = time.perf_counter()
+    stage = on_stage or (lambda description: None)
     n_runs = setup.monte_carlo.n_runs if n_runs is None else n_runs
     seed = setup.monte_carlo.seed if seed is None else seed
+    stage("truth and measurements")
     inp = prepare_campaign(setup, n_runs=n_runs, seed=seed)
+    stage("filter")
     fs = setup.filter
     system = setup.system
     n = inp.x0.shape[1]
@@ -832,6 +840,7 @@ def run_campaign(
         if on_progress is not None:
             on_progress(hi, n_runs)
 
+    stage("Cramér-Rao bound and statistics")
     crlb = campaign_crlb(setup, inp)
     summary = summarise(setup, inp, err, sig, nis, nees, status, crlb=crlb)
     state_names = tuple(f"{sc}.{ax}" for sc in setup.spacecraft for ax in _AXES)

@@ -147,38 +147,58 @@ def stage(description: str) -> Iterator[None]:
     yield
 
 
+class _BarProgress:
+    """``callback(done, total)`` and ``stage(description)`` on a rich progress bar."""
+
+    def __init__(self, progress: Any, task: Any, description: str):
+        self._progress, self._task, self._description = progress, task, description
+
+    def __call__(self, done: int, total: int) -> None:
+        self._progress.update(self._task, completed=done, total=total)
+
+    def stage(self, name: str) -> None:
+        self._progress.update(self._task, description=f"{self._description}: {name}")
+
+
+class _LogProgress:
+    """The same off a terminal: a line per stage, a line at most every 10 s within one."""
+
+    def __init__(self, description: str, total: int, unit: str):
+        self._description, self._unit = description, unit
+        self.start = self._last = time.perf_counter()
+        self.done, self.total = 0, total
+
+    def __call__(self, done: int, total: int) -> None:
+        self.done, self.total = done, total
+        now = time.perf_counter()
+        if now - self._last >= _LOG_EVERY_S and done < total:
+            self._last = now
+            _log(f"{self._description}: {done}/{total} {self._unit}, {now - self.start:.0f} s")
+
+    def stage(self, name: str) -> None:
+        self._last = time.perf_counter()
+        _log(f"{self._description}: {name} ({self._last - self.start:.0f} s)")
+
+
 @contextlib.contextmanager
 def progress_bar(description: str, total: int, *, unit: str = "runs") -> Iterator[Any]:
-    """Yield a ``callback(done, total)`` that reports progress on stderr.
+    """Yield a ``callback(done, total)`` that reports progress on stderr, with a
+    ``callback.stage(name)`` for the stages of the work (e.g. run_campaign's ``on_stage``).
 
-    A transient rich progress bar on a terminal; otherwise (CI, pipes) one line when the stage
-    starts, a line at most every 10 s while it runs, and one when it ends, with the elapsed time.
+    A transient rich progress bar on a terminal; otherwise (CI, pipes) one line when the work
+    starts, one per stage, a line at most every 10 s within a stage, and one when it ends,
+    with the elapsed time.
     """
     if error_console.is_terminal:
         progress = _progress(unit)
         with progress:
-            task = progress.add_task(description, total=total)
-
-            def callback(done: int, total_: int) -> None:
-                progress.update(task, completed=done, total=total_)
-
-            yield callback
+            yield _BarProgress(progress, progress.add_task(description, total=total), description)
         return
-    start = time.perf_counter()
-    last = [start]
-    state = {"done": 0, "total": total}
     _log(f"{description}: {total} {unit} ...")
-
-    def log_callback(done: int, total_: int) -> None:
-        state.update(done=done, total=total_)
-        now = time.perf_counter()
-        if now - last[0] >= _LOG_EVERY_S and done < total_:
-            last[0] = now
-            _log(f"{description}: {done}/{total_} {unit}, {now - start:.0f} s")
-
-    yield log_callback
-    elapsed = time.perf_counter() - start
-    _log(f"{description}: {state['done']}/{state['total']} {unit} in {elapsed:.1f} s")
+    log = _LogProgress(description, total, unit)
+    yield log
+    elapsed = time.perf_counter() - log.start
+    _log(f"{description}: {log.done}/{log.total} {unit} in {elapsed:.1f} s")
 
 
 def announce_compilation() -> None:

@@ -82,7 +82,9 @@ def run(
         console.announce_compilation()
         with console.progress_bar(f"campaign '{scenario.name}'", n_runs) as progress:
             try:
-                result = run_campaign(setup, n_runs=runs, seed=seed, on_progress=progress)
+                result = run_campaign(
+                    setup, n_runs=runs, seed=seed, on_progress=progress, on_stage=progress.stage
+                )
             except NoMeasurementError as exc:  # located at the links, as validate says it
                 raise no_measurement_issues(scenario, exc) from None
             except PropagationError as exc:
