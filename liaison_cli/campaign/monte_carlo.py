@@ -378,23 +378,26 @@ def availability_summary(
     return out
 
 
+def losses_text(a: ObservableAvailability) -> str:
+    """Where an observable's epochs went, in words: ``of its 240 epochs, 23 occulted, 217
+    with the link not closing (...)``."""
+    if a.scheduled_epochs == 0:
+        return f"no epoch on its {a.cadence_s:g} s cadence"
+    causes = [
+        f"{loss.epochs} {what}"
+        for loss, what in (
+            (a.tracking_windows, "outside its tracking windows"),
+            (a.occultation, "occulted"),
+            (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
+        )
+        if loss.epochs
+    ]
+    return f"of its {a.scheduled_epochs} epochs, " + ", ".join(causes)
+
+
 def _no_measurement_error(setup: CampaignSetup, summary: dict[str, ObservableAvailability]):
     """The InputError of a campaign without a single measurement, naming what removed them."""
-    parts = []
-    for name, a in summary.items():
-        if a.scheduled_epochs == 0:
-            parts.append(f"{name} has no epoch on its {a.cadence_s:g} s cadence")
-            continue
-        causes = [
-            f"{loss.epochs} {what}"
-            for loss, what in (
-                (a.tracking_windows, "outside its tracking windows"),
-                (a.occultation, "occulted"),
-                (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
-            )
-            if loss.epochs
-        ]
-        parts.append(f"{name}: of its {a.scheduled_epochs} epochs, " + ", ".join(causes))
+    parts = [f"{name}: {losses_text(a)}" for name, a in summary.items()]
     days = setup.duration_s / 86400.0
     return NoMeasurementError(
         f"no measurement over the arc ({days:g} days): " + "; ".join(parts) + ". A filter "

@@ -33,6 +33,7 @@ from liaison_cli.campaign.monte_carlo import (
     MonteCarloSettings,
     ProcessNoiseForm,
     Requirement,
+    losses_text,
     prepare_campaign,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
@@ -629,7 +630,7 @@ def no_measurement_issues(scenario: Scenario, exc: NoMeasurementError) -> Scenar
     issues = []
     for i, link in enumerate(scenario.links):
         mine = [(n, a) for n, a in exc.availability.items() if n.startswith(link.name + ".")]
-        lost = [f"{name.removeprefix(link.name + '.')}: {_losses_text(a)}" for name, a in mine]
+        lost = [f"{name.removeprefix(link.name + '.')}: {losses_text(a)}" for name, a in mine]
         # the key of the cause that removed most epochs: the one to change
         epochs = {key: sum(getattr(a, cause).epochs for _, a in mine) for cause, key in _CAUSE_KEYS}
         key = max(epochs, key=epochs.get) if any(epochs.values()) else "cadence_s"
@@ -652,21 +653,6 @@ _CAUSE_KEYS = (
     ("occultation", "occultation_bodies"),
     ("link_closure", "min_margin_db"),
 )
-
-
-def _losses_text(a: Any) -> str:
-    if a.scheduled_epochs == 0:
-        return f"no epoch on its {a.cadence_s:g} s cadence"
-    causes = [
-        f"{loss.epochs} {what}"
-        for loss, what in (
-            (a.tracking_windows, "outside its tracking windows"),
-            (a.occultation, "occulted"),
-            (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
-        )
-        if loss.epochs
-    ]
-    return f"of its {a.scheduled_epochs} epochs, " + ", ".join(causes)
 
 
 def _count(n: int) -> str:
