@@ -36,15 +36,30 @@ def test_a_hang_is_a_timeout_with_its_place(quick_worker, kind):
     assert harness.check_validate(quick_worker.evaluate(MINIMAL)).outcome == "accepted"
 
 
+#: The memory bound of the memory self-tests: the mechanism is the same at any bound, and
+#: touching 1 GiB took over 10 s on a fresh VM whose memory the host hands out lazily (CI).
+SELFTEST_MEM_BYTES = 256 << 20
+
+
+@pytest.fixture
+def memory_worker():
+    with harness.Worker(time_limit_s=10.0, mem_limit_bytes=SELFTEST_MEM_BYTES) as w:
+        yield w
+
+
 @pytest.mark.parametrize("kind", ["alloc", "grow"])
-def test_memory_beyond_the_bound_is_reported(quick_worker, kind):
-    case = quick_worker.evaluate(MINIMAL, selftest=kind)
-    verdict = harness.check_validate(case)
+def test_memory_beyond_the_bound_is_reported(memory_worker, kind):
+    case = memory_worker.evaluate(MINIMAL, selftest=kind)
+    verdict = harness.check_validate(case, mem_limit_bytes=SELFTEST_MEM_BYTES)
     assert not verdict.ok and "memory" in verdict.classes, verdict
-    if kind == "grow":  # it got close to the bound (1 GiB), not beyond
-        growth = case.reply["peak_rss_kb"] - case.reply["rss_before_kb"]
-        assert 0.75 * (1 << 20) < growth <= (1 << 20) + 65_536, growth
-    assert harness.check_validate(quick_worker.evaluate(MINIMAL)).outcome == "accepted"
+    if kind == "grow":  # it got close to the bound, not beyond
+        growth_kb = case.reply["peak_rss_kb"] - case.reply["rss_before_kb"]
+        bound_kb = SELFTEST_MEM_BYTES >> 10
+        assert 0.75 * bound_kb < growth_kb <= bound_kb + 65_536, growth_kb
+    verdict = harness.check_validate(
+        memory_worker.evaluate(MINIMAL), mem_limit_bytes=SELFTEST_MEM_BYTES
+    )
+    assert verdict.outcome == "accepted"
 
 
 def test_a_crash_is_reported(quick_worker):
