@@ -675,8 +675,8 @@ def check_campaign_memory(
                 scenario.issue(
                     "duration_s",
                     f"a campaign that fits in the memory available ({available / 2**30:.1f} GiB)",
-                    f"about {needed / 2**30:.1f} GiB ({size.n_runs} runs x {size.n_epochs:,} "
-                    f"epochs x {size.n_states} states{at_once})",
+                    f"about {needed / 2**30:.3g} GiB ({_count(size.n_runs)} runs x "
+                    f"{_count(size.n_epochs)} epochs x {size.n_states} states{at_once})",
                     "shorten duration_s, lengthen the links' cadence_s, or run fewer runs "
                     "(monte_carlo.runs, --runs)",
                 )

@@ -46,7 +46,13 @@ _POSITION = within(0.0, MAX_POSITION_M, low_open=True)
 _VELOCITY = within(0.0, MAX_VELOCITY_M_S, low_open=True)
 
 
-def _integer(r: Reader, m: dict, path: str, key: str, expected: str, low: int) -> int | None:
+#: Most Monte Carlo runs of one campaign (the memory check bounds it further).
+MAX_RUNS = 1_000_000
+
+
+def _integer(
+    r: Reader, m: dict, path: str, key: str, expected: str, low: int, high: int | None = None
+) -> int | None:
     value = m.get(key, MISSING)
     if value is MISSING:
         return None
@@ -56,6 +62,7 @@ def _integer(r: Reader, m: dict, path: str, key: str, expected: str, low: int) -
         or not math.isfinite(value)
         or value != int(value)
         or int(value) < low
+        or (high is not None and int(value) > high)
     ):
         r.add(join_path(path, key), expected, describe(value))
         return None
@@ -205,7 +212,9 @@ def _read_monte_carlo(r: Reader, value: Any) -> MonteCarloSectionSettings | None
         return None
     n_before = len(r.issues)
     out: dict[str, Any] = {
-        "runs": _integer(r, m, path, "runs", "an integer >= 1 (Monte Carlo runs)", 1),
+        "runs": _integer(
+            r, m, path, "runs", f"an integer from 1 to {MAX_RUNS:,} (Monte Carlo runs)", 1, MAX_RUNS
+        ),
         "seed": _integer(r, m, path, "seed", "an integer >= 0 (the campaign seed)", 0),
     }
     if "initial_error" in m:

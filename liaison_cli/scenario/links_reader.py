@@ -8,7 +8,6 @@ measurements/link_budget.py, so that each value has one home.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -42,6 +41,14 @@ from liaison_cli.scenario.model import (
 #: A check: what the issue says is expected, and the test a finite number must pass.
 Check = tuple[str, Callable[[float], bool]]
 
+#: Largest magnitude of a dB quantity: 10^(300/10) = 1e30 still fits float64 arithmetic
+#: (1e300 overflowed it), and no link budget comes near.
+MAX_DB = 300.0
+
+
+def _db(what: str, unit: str) -> Check:
+    return (f"a {what} within +-{MAX_DB:g} ({unit})", within(-MAX_DB, MAX_DB))
+
 
 def _positive(x: float) -> bool:
     return x > 0.0
@@ -51,12 +58,14 @@ def _non_negative(x: float) -> bool:
     return x >= 0.0
 
 
-_FREQUENCY: Check = ("a positive frequency (Hz)", _positive)
+_RATE = within(0.0, 1e12, low_open=True)
+_TIME = within(0.0, 1e6, low_open=True)
+_FREQUENCY: Check = ("a positive frequency up to 1e12 (Hz)", within(0.0, 1e12, low_open=True))
 _DISTANCE: Check = (
     f"a reference distance of at least {MIN_REFERENCE_DISTANCE_M:g} m",
     lambda x: x >= MIN_REFERENCE_DISTANCE_M,
 )
-_LOSS: Check = ("a loss >= 0 (dB)", _non_negative)
+_LOSS: Check = (f"a loss from 0 to {MAX_DB:g} (dB)", within(0.0, MAX_DB))
 
 _LINK_REQUIRED = ("initiator", "transponder")
 _LINK_OPTIONAL = (
@@ -77,13 +86,13 @@ _LINK_OPTIONAL = (
 )
 _LEG_CHECKS: dict[str, Check] = {
     "carrier_hz": _FREQUENCY,
-    "tx_power_dbw": ("a finite power (dBW)", math.isfinite),
+    "tx_power_dbw": _db("power", "dBW"),
     "tx_losses_db": _LOSS,
-    "tx_gain_dbi": ("a finite gain (dBi)", math.isfinite),
+    "tx_gain_dbi": _db("gain", "dBi"),
     "polarisation_loss_db": _LOSS,
-    "data_rate_bps": ("a positive data rate (bit/s)", _positive),
-    "required_eb_n0_db": ("a finite Eb/N0 (dB)", math.isfinite),
-    "rx_g_over_t_db_k": ("a finite G/T (dB/K)", math.isfinite),
+    "data_rate_bps": ("a positive data rate up to 1e12 (bit/s)", _RATE),
+    "required_eb_n0_db": _db("Eb/N0", "dB"),
+    "rx_g_over_t_db_k": _db("G/T", "dB/K"),
     "other_losses_db": _LOSS,
 }
 _LEG_OPTIONAL = ("rx_g_over_t_db_k", "other_losses_db")
@@ -99,28 +108,28 @@ _LEG_DEFAULTS = {
 }
 _PN_CHECKS: dict[str, Check] = {
     "range_clock_hz": _FREQUENCY,
-    "loop_bandwidth_hz": ("a positive loop bandwidth (Hz)", _positive),
-    "uplink_ranging_to_noise_dbhz": ("a finite P_rc/N0 (dB-Hz)", math.isfinite),
-    "downlink_ranging_to_noise_dbhz": ("a finite P_rc/N0 (dB-Hz)", math.isfinite),
+    "loop_bandwidth_hz": ("a positive loop bandwidth up to 1e12 (Hz)", _RATE),
+    "uplink_ranging_to_noise_dbhz": _db("P_rc/N0", "dB-Hz"),
+    "downlink_ranging_to_noise_dbhz": _db("P_rc/N0", "dB-Hz"),
     "reference_distance_m": _DISTANCE,
-    "chip_rate_offset_hz": ("a finite chip-rate offset (Hz)", math.isfinite),
-    "bias_integration_time_s": ("a positive integration time (s)", _positive),
+    "chip_rate_offset_hz": ("a chip-rate offset within +-1e9 (Hz)", within(-1e9, 1e9)),
+    "bias_integration_time_s": ("a positive integration time up to 1e6 (s)", _TIME),
 }
 _TIME_DERIVED_CHECKS: dict[str, Check] = {
-    "correlator_time_s": ("a positive correlator integration time (s)", _positive),
-    "uplink_symbol_rate_sps": ("a positive symbol rate (symbol/s)", _positive),
-    "downlink_symbol_rate_sps": ("a positive symbol rate (symbol/s)", _positive),
-    "uplink_es_n0_db": ("a finite Es/N0 (dB)", math.isfinite),
-    "downlink_es_n0_db": ("a finite Es/N0 (dB)", math.isfinite),
+    "correlator_time_s": ("a positive correlator integration time up to 1e6 (s)", _TIME),
+    "uplink_symbol_rate_sps": ("a positive symbol rate up to 1e12 (symbol/s)", _RATE),
+    "downlink_symbol_rate_sps": ("a positive symbol rate up to 1e12 (symbol/s)", _RATE),
+    "uplink_es_n0_db": _db("Es/N0", "dB"),
+    "downlink_es_n0_db": _db("Es/N0", "dB"),
     "reference_distance_m": _DISTANCE,
 }
 _DOPPLER_CHECKS: dict[str, Check] = {
-    "count_time_s": ("a positive Doppler count time (s)", _positive),
-    "uplink_carrier_to_noise_dbhz": ("a finite P_C/N0 (dB-Hz)", math.isfinite),
-    "uplink_loop_bandwidth_hz": ("a positive loop bandwidth (Hz)", _positive),
-    "downlink_loop_snr_db": ("a finite loop SNR (dB)", math.isfinite),
+    "count_time_s": ("a positive Doppler count time up to 1e6 (s)", _TIME),
+    "uplink_carrier_to_noise_dbhz": _db("P_C/N0", "dB-Hz"),
+    "uplink_loop_bandwidth_hz": ("a positive loop bandwidth up to 1e12 (Hz)", _RATE),
+    "downlink_loop_snr_db": _db("loop SNR", "dB"),
     "reference_distance_m": _DISTANCE,
-    "turnaround_ratio": ("a positive turnaround ratio (dimensionless)", _positive),
+    "turnaround_ratio": ("a turnaround ratio from 1e-3 to 1e3 (dimensionless)", within(1e-3, 1e3)),
 }
 _COMBINATIONS = tuple(rule.value for rule in LegCombination)
 _BODIES = tuple(body.value for body in Primary)

@@ -134,7 +134,7 @@ class Sweep:
                     "runs",
                     f"cases that fit in the memory available ({available / 2**30:.1f} GiB) "
                     f"{min(workers, len(sizes))} at a time",
-                    f"about {needed / 2**30:.1f} GiB",
+                    f"about {needed / 2**30:.3g} GiB",
                     None,
                     str(self.path),
                     "run fewer cases at once (--workers), fewer runs (--runs), or shorten the "

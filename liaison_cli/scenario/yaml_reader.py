@@ -490,7 +490,13 @@ def _read_rotating(r: Reader, m: dict, path: str) -> RotatingState | None:
 
 def _read_keplerian(r: Reader, m: dict, path: str) -> KeplerianState | None:
     body_name = r.choice(m, path, "central_body", tuple(body.value for body in _BODIES))
-    a = r.number(m, path, "semi_major_axis_m", "a positive semi-major axis (m)", lambda x: x > 0)
+    a = r.number(
+        m,
+        path,
+        "semi_major_axis_m",
+        "a positive semi-major axis up to 1e10 m (26 Earth-Moon distances)",
+        lambda x: 0 < x <= 1e10,
+    )
     e = r.number(
         m, path, "eccentricity", "an eccentricity in [0, 1) (ellipses only)", lambda x: 0 <= x < 1
     )

@@ -231,3 +231,21 @@ def test_a_long_arc_warns_when_lumio_leaves_the_halo_and_counts_the_link_outage(
     assert lost["link_closure"]["epochs"] > 0 and lost["occultation"]["epochs"] > 0
     total = availability["measured_epochs"] + sum(loss["epochs"] for loss in lost.values())
     assert total == availability["scheduled_epochs"] == 40 * 1440
+
+
+@pytest.mark.slow
+def test_a_year_of_the_baseline_completes_with_a_results_file_and_a_report(tmp_path):
+    """Issue 10: a 365-day baseline crashed after 24 s with `LinAlgError: Singular matrix` in
+    the Cramér-Rao bound and wrote nothing. (The acceptance's 25 runs: docs/design/long-arcs.md
+    gives their time and memory; 2 runs here keep CI short.)"""
+    path = short(tmp_path, hours=365 * 24.0, runs=2)
+    path.write_text(path.read_text().replace("after_day: 182.5 ", "after_day: 6 "))
+    out = tmp_path / "year.h5"
+    result = runner.invoke(app, ["run", str(path), "-o", str(out), "--no-plots", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert data["diverged_runs"] == 0 and "Traceback" not in result.output
+    assert {w["spacecraft"] for w in data["warnings"]} == {"LUMIO", "LPF"}  # escape, impact
+    report = runner.invoke(app, ["report", str(out)])
+    assert report.exit_code == 0, report.output
+    assert (tmp_path / "year_report" / "report.md").is_file()

@@ -207,7 +207,7 @@ def test_negative_semi_major_axis():
     issue = _file_issue("negative_semi_major_axis.yaml")
     assert issue.key_path == "spacecraft[1].initial_state.semi_major_axis_m"
     assert issue.line == 14
-    assert issue.expected == "a positive semi-major axis (m)"
+    assert issue.expected == "a positive semi-major axis up to 1e10 m (26 Earth-Moon distances)"
     assert issue.got == "-5737400.0"
 
 
