@@ -152,8 +152,11 @@ def assemble(scenario: Scenario) -> Simulation:
     :func:`liaison_cli.dynamics.halo.design_halo`.
     """
     system = DYNAMICS_BUILDERS[scenario.dynamics.model](scenario.dynamics)
+    halos: dict[HaloState, tuple[np.ndarray, float]] = {}  # one design per distinct target
     spacecraft = tuple(
-        _resolve(sc.name, sc.initial_state, system, scenario, f"spacecraft[{i}].initial_state")
+        _resolve(
+            sc.name, sc.initial_state, system, scenario, f"spacecraft[{i}].initial_state", halos
+        )
         for i, sc in enumerate(scenario.spacecraft)
     )
     links = tuple(build_crosslink(link) for link in scenario.links)
@@ -267,7 +270,12 @@ def _fields(settings: Any) -> dict[str, Any]:
 
 
 def _resolve(
-    name: str, source: InitialState, system: CrtbpSystem, scenario: Scenario, path: str
+    name: str,
+    source: InitialState,
+    system: CrtbpSystem,
+    scenario: Scenario,
+    path: str,
+    halos: dict,
 ) -> ResolvedSpacecraft:
     halo_period_s = None
     match source:
@@ -283,7 +291,10 @@ def _resolve(
                 t_nd=0.0,
             )
         case HaloState():
-            state_rot_nd, halo_period_s = _design_halo(source, system, scenario, path)
+            if source not in halos:  # spacecraft on one halo share its design (seconds each)
+                halos[source] = _design_halo(source, system, scenario, path)
+            state_rot_nd, halo_period_s = halos[source]
+            state_rot_nd = state_rot_nd.copy()
     state_rot_nd.setflags(write=False)
     with np.errstate(divide="ignore", invalid="ignore"):  # inf at a primary's centre, which
         jacobi = float(system.jacobi_constant(state_rot_nd))  # assemble then refuses

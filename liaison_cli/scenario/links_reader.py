@@ -62,8 +62,8 @@ _RATE = within(0.0, 1e12, low_open=True)
 _TIME = within(0.0, 1e6, low_open=True)
 _FREQUENCY: Check = ("a positive frequency up to 1e12 (Hz)", within(0.0, 1e12, low_open=True))
 _DISTANCE: Check = (
-    f"a reference distance of at least {MIN_REFERENCE_DISTANCE_M:g} m",
-    lambda x: x >= MIN_REFERENCE_DISTANCE_M,
+    f"a reference distance from {MIN_REFERENCE_DISTANCE_M:g} to 1e13 m",
+    within(MIN_REFERENCE_DISTANCE_M, 1e13),
 )
 _LOSS: Check = (f"a loss from 0 to {MAX_DB:g} (dB)", within(0.0, MAX_DB))
 

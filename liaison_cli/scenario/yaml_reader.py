@@ -60,6 +60,10 @@ MAX_DURATION_S = 100 * 365.25 * 86400.0
 _MAX_ROTATING_POSITION_ND = 10.0
 _MAX_ROTATING_VELOCITY_ND = 100.0
 
+#: Most spacecraft of one scenario: the filter's state is 6 per spacecraft and its work grows
+#: as the cube (a LiAISON network is a few spacecraft; 64 is a 384-state filter).
+MAX_SPACECRAFT = 64
+
 #: Top-level sections accepted and kept raw for the issues that will own them.
 RESERVED_SECTIONS = ("measurements",)
 _TOP_REQUIRED = ("name", "duration_s", "dynamics", "spacecraft")
@@ -425,6 +429,9 @@ def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | 
     if not isinstance(value, list) or not value:
         expected = "a non-empty list of spacecraft, each with 'name' and 'initial_state'"
         r.add("spacecraft", expected, describe(value))
+        return None
+    if len(value) > MAX_SPACECRAFT:
+        r.add("spacecraft", f"at most {MAX_SPACECRAFT} spacecraft", f"{len(value):,}")
         return None
     out: list[SpacecraftSettings | None] = []
     first_index: dict[str, int] = {}

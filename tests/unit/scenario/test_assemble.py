@@ -109,3 +109,41 @@ def test_unreachable_halo_target_is_a_scenario_error_at_its_key():
     (issue,) = info.value.issues
     assert issue.key_path == "spacecraft[0].initial_state.jacobi"
     assert (issue.file, issue.line) == ("halo.yaml", 6)
+
+
+def test_spacecraft_on_one_halo_share_its_design(monkeypatch):
+    """The fuzz: 500 copies of a halo spacecraft designed it 500 times (a 10 s timeout)."""
+    from liaison_cli.dynamics import halo
+
+    calls = []
+    real = halo.design_halo
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(halo, "design_halo", counting)
+    text = HALO % "jacobi: 3.09" + "".join(
+        f"  - name: copy{i}\n    initial_state: {{type: halo, point: L2, family: south, "
+        "jacobi: 3.09}\n"
+        for i in range(5)
+    )
+    simulation = assemble(load_scenario_text(text))
+    assert len(calls) == 1 and len(simulation.spacecraft) == 6
+    states = {tuple(sc.state_rot_nd) for sc in simulation.spacecraft}
+    assert len(states) == 1  # the same design for all
+
+
+def test_more_spacecraft_than_the_limit_are_refused():
+    from liaison_cli.errors import ScenarioError
+    from liaison_cli.scenario.yaml_reader import MAX_SPACECRAFT
+
+    text = HALO % "jacobi: 3.09" + "".join(
+        f"  - name: copy{i}\n    initial_state: {{type: halo, point: L2, family: south, "
+        "jacobi: 3.09}\n"
+        for i in range(MAX_SPACECRAFT)
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_text(text)
+    (issue,) = info.value.issues
+    assert issue.key_path == "spacecraft" and issue.got == f"{MAX_SPACECRAFT + 1:,}"

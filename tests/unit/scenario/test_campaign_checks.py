@@ -156,6 +156,15 @@ def test_substeps_beyond_the_bound_are_refused():
         ("reference_distance_m: 89000.0e3\n        chip",
          "reference_distance_m: 1.0e-300\n        chip",
          "links[0].ranging.pn.reference_distance_m"),
+        ("reference_distance_m: 89000.0e3\n        chip",
+         "reference_distance_m: 1.0e300\n        chip",
+         "links[0].ranging.pn.reference_distance_m"),
+        ("uplink_ranging_to_noise_dbhz: 25.0", "uplink_ranging_to_noise_dbhz: 5737.4e3",
+         "links[0].ranging.pn.uplink_ranging_to_noise_dbhz"),
+        ("count_time_s: 1.0 ", "count_time_s: 1.0e300 ", "links[0].doppler.count_time_s"),
+        ("semi_major_axis_m: 5737.4e3", "semi_major_axis_m: 1.0e300",
+         "spacecraft[1].initial_state.semi_major_axis_m"),
+        ("runs: 100 ", "runs: 1.0e300 ", "monte_carlo.runs"),
     ],
 )  # fmt: skip
 def test_values_beyond_any_mission_are_refused_at_their_key(old, new, key_path):
