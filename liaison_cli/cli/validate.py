@@ -33,6 +33,14 @@ def validate(
             show_default=False,
         ),
     ] = None,
+    states_only: Annotated[
+        bool,
+        typer.Option(
+            "--states",
+            help="Check the scenario's states only: a file without links (which `liaison run` "
+            "refuses) is accepted, and no campaign check is made.",
+        ),
+    ] = False,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the resolved scenario as JSON instead of tables.")
     ] = False,
@@ -40,11 +48,11 @@ def validate(
     """Check a scenario file, reporting every problem with its line and key path, and print
     the resolved system constants, initial states and links.
 
-    A scenario with links is also checked as `liaison run` would run it (cadences against the
-    arc, epoch count and memory, after_day, substeps, measurements left after tracking windows,
-    occultations and link closure): what validate accepts, run can run. A scenario without
-    links is valid here (its states are printed), but `run`, `observability` and `linkbudget`
-    need one. A sweep file is recognised and every one of its cases is checked.
+    The scenario is checked as `liaison run` would run it (links, cadences against the arc,
+    epoch count and memory, after_day, substeps, measurements left after tracking windows,
+    occultations and link closure): what validate accepts, run can run. With --states, only
+    the states are checked (a file without links is then accepted). A sweep file is recognised
+    and every one of its cases is checked.
     """
     with console.reporting_errors():
         if scenario_path is not None and is_sweep_file(scenario_path):
@@ -52,7 +60,7 @@ def validate(
             return
         scenario = load_scenario(scenario_path) if scenario_path else load_default_scenario()
         resolved = resolved_parameters(scenario, assemble(scenario))
-        if scenario.links:
+        if not states_only:  # assemble_campaign refuses a scenario without links, as run does
             setup, _ = assemble_campaign(scenario)
             size = check_campaign_memory(scenario, setup)
             # what run does before its filter (truth, measurement availability, one run's
@@ -144,8 +152,8 @@ def _print_tables(resolved: dict[str, Any]) -> None:
     n, n_links = len(resolved["spacecraft"]), len(resolved["links"])
     if not n_links:
         console.print_note(
-            "No links: the states are valid, but `liaison run`, `observability` and "
-            "`linkbudget` need at least one crosslink (a `links:` entry)."
+            "No links: the states are valid, but `liaison run` and `observability` need at "
+            "least one crosslink (a `links:` entry)."
         )
     console.print_note(
         f"Scenario OK: {n} spacecraft, {n_links} link{'s' if n_links != 1 else ''}, "

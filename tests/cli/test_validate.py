@@ -39,9 +39,15 @@ def test_default_tables():
 
 
 def test_minimal_file():
-    result = runner.invoke(app, ["validate", str(DATA / "minimal.yaml"), "--json"])
+    """A file of states without links: its states check with --states; without it, validate
+    refuses it as `liaison run` does (issue 10: validate accepts exactly what run runs)."""
+    result = runner.invoke(app, ["validate", str(DATA / "minimal.yaml"), "--states", "--json"])
     assert result.exit_code == 0, result.output
     assert list(json.loads(result.stdout)["spacecraft"]) == ["probe"]
+    as_run = runner.invoke(app, ["validate", str(DATA / "minimal.yaml")])
+    assert as_run.exit_code == 2 and "links" in as_run.output
+    run = runner.invoke(app, ["run", str(DATA / "minimal.yaml"), "--no-plots"])
+    assert run.exit_code == 2 and "links" in run.output
 
 
 @pytest.mark.parametrize(

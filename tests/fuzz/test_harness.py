@@ -15,6 +15,14 @@ import pytest
 from fuzz import harness, mutators
 
 MINIMAL = (harness.REPO / "tests" / "data" / "scenarios" / "minimal.yaml").read_bytes()
+#: A file `liaison validate` accepts (the minimal one has no links: validate refuses it as
+#: `liaison run` does), cut to 2 hours so that checking its measurements is quick.
+VALID = (
+    (harness.REPO / "scenarios" / "paper" / "baseline.yaml")
+    .read_bytes()
+    .replace(b"duration_s: 1209600.0", b"duration_s: 7200.0")
+    .replace(b"after_day: 6 ", b"after_day: 0.05 ")
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +41,7 @@ def test_a_hang_is_a_timeout_with_its_place(quick_worker, kind):
     where = {"hang": "worker.py:_selftest", "hang_c": "re/__init__.py:match"}[kind]
     assert where in verdict.signature, verdict.signature
     # ... and the next case gets a fresh worker.
-    assert harness.check_validate(quick_worker.evaluate(MINIMAL)).outcome == "accepted"
+    assert harness.check_validate(quick_worker.evaluate(VALID)).outcome == "accepted"
 
 
 #: The memory bound of the memory self-tests: the mechanism is the same at any bound, and
@@ -57,7 +65,7 @@ def test_memory_beyond_the_bound_is_reported(memory_worker, kind):
         bound_kb = SELFTEST_MEM_BYTES >> 10
         assert 0.75 * bound_kb < growth_kb <= bound_kb + 65_536, growth_kb
     verdict = harness.check_validate(
-        memory_worker.evaluate(MINIMAL), mem_limit_bytes=SELFTEST_MEM_BYTES
+        memory_worker.evaluate(VALID), mem_limit_bytes=SELFTEST_MEM_BYTES
     )
     assert verdict.outcome == "accepted"
 
