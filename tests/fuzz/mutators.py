@@ -788,7 +788,7 @@ def sem_coincident(ch, data, ctx):
         return None
     if len(scs) >= 2 and ch.random() < 0.7:
         a, b = ch.choice(scs), ch.choice(scs)
-        if a is b:
+        if a is b or "initial_state" not in a:  # an earlier mutation may have dropped it
             return None
         b["initial_state"] = copy.deepcopy(a["initial_state"])
         i = data["spacecraft"].index(b)

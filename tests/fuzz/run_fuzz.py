@@ -65,6 +65,7 @@ def validate_phase(args, out: Path) -> tuple[list[dict], dict[int, mutators.Muta
     done = [0]
     t0 = time.monotonic()
     errors: list[BaseException] = []
+    mutator_errors: list[tuple[int, str]] = []
 
     def work(worker_id: int) -> None:
         workdir = out / "workers" / f"w{worker_id}"
@@ -75,7 +76,12 @@ def validate_phase(args, out: Path) -> tuple[list[dict], dict[int, mutators.Muta
                 if job is None:
                     return
                 i = indices[job]
-                mutant = mutators.random_mutant(args.seed, i)
+                try:
+                    mutant = mutators.random_mutant(args.seed, i)
+                except Exception as exc:  # a bug of the mutator, not of liaison: skip the case
+                    with lock:
+                        mutator_errors.append((i, f"{type(exc).__name__}: {exc}"))
+                    continue
                 case, verdict = harness.check_mutant(worker, mutant)
                 r = case.reply or {}
                 record = {
@@ -122,6 +128,8 @@ def validate_phase(args, out: Path) -> tuple[list[dict], dict[int, mutators.Muta
         t.join()
     if errors:
         raise errors[0]
+    for i, text in mutator_errors:  # not counted in "cases": no file was made
+        print(f"  case {i} skipped: the mutator failed ({text})")
     return [r for r in records if r is not None], failing
 
 
