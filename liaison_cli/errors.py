@@ -63,13 +63,17 @@ def _cut(text: str, limit: int) -> str:
 class ScenarioError(InputError):
     """Bad input: one or more problems in a scenario, each with its place (CLI exit code 2)."""
 
+    #: Most issues one error lists; the rest are counted in ``more``.
+    MAX_LISTED = 100
+
     def __init__(self, issues: list[Issue] | tuple[Issue, ...], *, more: int = 0):
-        self.issues = tuple(issues)
+        issues = tuple(issues)
+        self.issues = issues[: self.MAX_LISTED]
         #: Problems found beyond those listed (a reader keeps the first 100).
-        self.more = more
+        self.more = more + len(issues) - len(self.issues)
         text = "\n".join(issue.format() for issue in self.issues)
-        if more:
-            text += f"\n... and {more:,} more problem{'s' if more != 1 else ''}"
+        if self.more:
+            text += f"\n... and {self.more:,} more problem{'s' if self.more != 1 else ''}"
         super().__init__(text)
 
 

@@ -53,7 +53,8 @@ class CampaignSize:
 def epoch_count(setup: CampaignSetup) -> int:
     """Return the number of filter epochs, without building the grid (which may not fit)."""
     cadence = min(o.cadence_s for o in setup.observables)
-    return math.floor(setup.duration_s / cadence + 1e-9)
+    ratio = setup.duration_s / cadence + 1e-9
+    return math.floor(ratio) if math.isfinite(ratio) else 2**63  # "more than any limit"
 
 
 def campaign_size(setup: CampaignSetup, n_runs: int | None = None) -> CampaignSize:

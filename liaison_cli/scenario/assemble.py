@@ -201,13 +201,15 @@ def _check_link_ends_apart(scenario: Scenario, simulation: Simulation) -> None:
     `observability` stopped on ``distance_m must be a positive, finite number``)."""
     length_m = simulation.system.units.length_m
     issues = []
+    refused: set[tuple[int, int]] = set()  # one issue per pair of spacecraft
     for i, link in enumerate(simulation.links):
         a = simulation.spacecraft_index(link.initiator)
         b = simulation.spacecraft_index(link.transponder)
         ra = np.asarray(simulation.spacecraft[a].state_rot_nd[:3])
         rb = np.asarray(simulation.spacecraft[b].state_rot_nd[:3])
         distance_m = float(np.linalg.norm(ra - rb)) * length_m
-        if not distance_m >= MIN_LINK_DISTANCE_M:
+        if not distance_m >= MIN_LINK_DISTANCE_M and (min(a, b), max(a, b)) not in refused:
+            refused.add((min(a, b), max(a, b)))
             later = max(a, b)
             issues.append(
                 scenario.issue(

@@ -58,9 +58,9 @@ def _non_negative(x: float) -> bool:
     return x >= 0.0
 
 
-_RATE = within(0.0, 1e12, low_open=True)
-_TIME = within(0.0, 1e6, low_open=True)
-_FREQUENCY: Check = ("a positive frequency up to 1e12 (Hz)", within(0.0, 1e12, low_open=True))
+_RATE = within(1e-6, 1e12)  # a 5e-324 rate overflowed c / (8 f) (the fuzz)
+_TIME = within(1e-9, 1e6)
+_FREQUENCY: Check = ("a frequency from 1 to 1e12 (Hz)", within(1.0, 1e12))
 _DISTANCE: Check = (
     f"a reference distance from {MIN_REFERENCE_DISTANCE_M:g} to 1e13 m",
     within(MIN_REFERENCE_DISTANCE_M, 1e13),
@@ -90,7 +90,7 @@ _LEG_CHECKS: dict[str, Check] = {
     "tx_losses_db": _LOSS,
     "tx_gain_dbi": _db("gain", "dBi"),
     "polarisation_loss_db": _LOSS,
-    "data_rate_bps": ("a positive data rate up to 1e12 (bit/s)", _RATE),
+    "data_rate_bps": ("a data rate from 1e-6 to 1e12 (bit/s)", _RATE),
     "required_eb_n0_db": _db("Eb/N0", "dB"),
     "rx_g_over_t_db_k": _db("G/T", "dB/K"),
     "other_losses_db": _LOSS,
@@ -108,25 +108,25 @@ _LEG_DEFAULTS = {
 }
 _PN_CHECKS: dict[str, Check] = {
     "range_clock_hz": _FREQUENCY,
-    "loop_bandwidth_hz": ("a positive loop bandwidth up to 1e12 (Hz)", _RATE),
+    "loop_bandwidth_hz": ("a loop bandwidth from 1e-6 to 1e12 (Hz)", _RATE),
     "uplink_ranging_to_noise_dbhz": _db("P_rc/N0", "dB-Hz"),
     "downlink_ranging_to_noise_dbhz": _db("P_rc/N0", "dB-Hz"),
     "reference_distance_m": _DISTANCE,
     "chip_rate_offset_hz": ("a chip-rate offset within +-1e9 (Hz)", within(-1e9, 1e9)),
-    "bias_integration_time_s": ("a positive integration time up to 1e6 (s)", _TIME),
+    "bias_integration_time_s": ("an integration time from 1e-9 to 1e6 (s)", _TIME),
 }
 _TIME_DERIVED_CHECKS: dict[str, Check] = {
-    "correlator_time_s": ("a positive correlator integration time up to 1e6 (s)", _TIME),
-    "uplink_symbol_rate_sps": ("a positive symbol rate up to 1e12 (symbol/s)", _RATE),
-    "downlink_symbol_rate_sps": ("a positive symbol rate up to 1e12 (symbol/s)", _RATE),
+    "correlator_time_s": ("a correlator integration time from 1e-9 to 1e6 (s)", _TIME),
+    "uplink_symbol_rate_sps": ("a symbol rate from 1e-6 to 1e12 (symbol/s)", _RATE),
+    "downlink_symbol_rate_sps": ("a symbol rate from 1e-6 to 1e12 (symbol/s)", _RATE),
     "uplink_es_n0_db": _db("Es/N0", "dB"),
     "downlink_es_n0_db": _db("Es/N0", "dB"),
     "reference_distance_m": _DISTANCE,
 }
 _DOPPLER_CHECKS: dict[str, Check] = {
-    "count_time_s": ("a positive Doppler count time up to 1e6 (s)", _TIME),
+    "count_time_s": ("a Doppler count time from 1e-9 to 1e6 (s)", _TIME),
     "uplink_carrier_to_noise_dbhz": _db("P_C/N0", "dB-Hz"),
-    "uplink_loop_bandwidth_hz": ("a positive loop bandwidth up to 1e12 (Hz)", _RATE),
+    "uplink_loop_bandwidth_hz": ("a loop bandwidth from 1e-6 to 1e12 (Hz)", _RATE),
     "downlink_loop_snr_db": _db("loop SNR", "dB"),
     "reference_distance_m": _DISTANCE,
     "turnaround_ratio": ("a turnaround ratio from 1e-3 to 1e3 (dimensionless)", within(1e-3, 1e3)),
@@ -240,7 +240,9 @@ def _read_link(
     doppler = _read_block(r, m.get("doppler", MISSING), join_path(path, "doppler"), "doppler")
     cadence_s = DEFAULT_CADENCE_S
     if "cadence_s" in m:
-        cadence_s = r.number(m, path, "cadence_s", "a positive cadence (s)", _positive)
+        cadence_s = r.number(
+            m, path, "cadence_s", "a cadence of at least 1e-3 s", lambda x: x >= 1e-3
+        )
     light_time = r.boolean(m, path, "light_time") or False
     if light_time and measurements is not None and not measures_range:
         expected = "false: light time applies to range only"

@@ -218,3 +218,24 @@ def test_a_truth_that_falls_into_the_moon_is_located_at_its_initial_state():
         check_measurements(scenario, setup)
     (issue,) = info.value.issues
     assert issue.key_path == "spacecraft[1].initial_state" and "LPF's truth stops" in issue.got
+
+
+def test_many_links_between_coincident_spacecraft_give_one_issue():
+    """The fuzz: 500 links between two spacecraft at one place gave 501 issues (113 kB)."""
+    same = _edit(LPF_ELEMENTS, "      type: rotating_nd\n      state: [1.1473302, 0.0, "
+                 "-0.15142308, 0.0, -0.21994554, 0.0]")  # fmt: skip
+    extra = "".join(
+        f"  - {{name: l{i}, initiator: LPF, transponder: LUMIO, sigma: {{range_m: 3.0}}}}\n"
+        for i in range(300)
+    )
+    text = same.replace("\n# -- the navigation campaign", extra + "\n# -- the navigation campaign")
+    with pytest.raises(ScenarioError) as info:
+        assemble(load_scenario_text(text, source="f.yaml"))
+    assert [issue.key_path for issue in info.value.issues] == ["spacecraft[1].initial_state"]
+
+
+def test_an_error_lists_at_most_its_limit_and_counts_the_rest():
+    from liaison_cli.errors import Issue
+
+    error = ScenarioError([Issue(f"k{i}", "x", "y") for i in range(250)])
+    assert len(error.issues) == ScenarioError.MAX_LISTED == 100 and error.more == 150

@@ -222,7 +222,7 @@ def test_no_links_section_means_no_links():
     ("name", "key_path", "line", "expected", "got", "hint"),
     [
         ("link_negative_frequency.yaml", "links[0].uplink.carrier_hz", 23,
-         "a positive frequency up to 1e12 (Hz)", "-2100000000.0", None),
+         "a frequency from 1 to 1e12 (Hz)", "-2100000000.0", None),
         ("link_unknown_ranging_method.yaml", "links[0].ranging.method", 38,
          "one of 'pn', 'time_derived'", "'sequential_tone' (a string)", None),
         ("link_unknown_spacecraft.yaml", "links[0].initiator", 20,
