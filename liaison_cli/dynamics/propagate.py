@@ -28,8 +28,8 @@ from typing import Protocol
 
 import numba
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop853
 
+from liaison_cli.dynamics import dop853_tableau as _dop853
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID, crtbp_acceleration_partials
 from liaison_cli.errors import InputError, PropagationError
 from liaison_cli.frames import CanonicalUnits
