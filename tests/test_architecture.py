@@ -456,19 +456,20 @@ def _identifiers(tree: ast.AST):
 
 
 def _number_literals(tree: ast.AST):
-    """``(value, line)`` of float literals and of quotients of integer literals (``35 / 384``)."""
+    """``(value, line)`` of float literals and of quotients of number literals (``35 / 384``)."""
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
-            numerator, denominator = (_int_literal(node.left), _int_literal(node.right))
+            numerator, denominator = (_signed_number(node.left), _signed_number(node.right))
             if numerator is not None and denominator:
                 yield abs(numerator / denominator), node.lineno
         elif isinstance(node, ast.Constant) and type(node.value) is float:
             yield abs(node.value), node.lineno
 
 
-def _int_literal(node: ast.expr) -> int | float | None:
+def _signed_number(node: ast.expr) -> int | float | None:
+    """The value of a number literal, possibly negated; ``None`` for anything else."""
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-        value = _int_literal(node.operand)
+        value = _signed_number(node.operand)
         return None if value is None else -value
     if isinstance(node, ast.Constant) and type(node.value) in (int, float):
         return node.value
