@@ -877,6 +877,7 @@ def run_campaign(
         parameter_units=tuple(p.unit for p in inp.parameters),
         parameter_strategies=tuple(p.strategy.value for p in inp.parameters),
         true_parameters=inp.true_parameters,
+        measurement_values=inp.y,
     )
 
 

@@ -182,6 +182,10 @@ class CampaignResult:
     crlb_sigmas : np.ndarray | None
         ``(T, n)`` posterior Cramér-Rao bound 1-sigma of each estimated state on the ``t_s``
         epochs (analysis/crlb.py; units of ``state_units``), or None when not computed.
+    measurement_values : np.ndarray | None
+        ``(n_runs, K, m)`` the simulated measurements the filter processed (truth, bias,
+        clocks and noise; units of each observable, m or m/s), NaN where an observable was
+        not measured; None when not kept (results files of format 1).
     """
 
     scenario_name: str
@@ -211,6 +215,7 @@ class CampaignResult:
     parameter_units: tuple[str, ...] = ()
     parameter_strategies: tuple[str, ...] = ()
     true_parameters: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    measurement_values: np.ndarray | None = None
 
     @property
     def n_runs(self) -> int:

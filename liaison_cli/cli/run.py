@@ -14,7 +14,7 @@ from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
 from liaison_cli.errors import NoMeasurementError, PropagationError
 from liaison_cli.results import check_output_directory, check_output_file
-from liaison_cli.results.hdf5 import CampaignOverview, write_campaign
+from liaison_cli.results.campaign_file import CampaignOverview, write_campaign
 from liaison_cli.scenario import load_default_scenario, load_scenario
 from liaison_cli.scenario.assemble import (
     assemble_campaign,

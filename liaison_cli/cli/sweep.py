@@ -18,7 +18,7 @@ from liaison_cli.campaign.sweep import CaseOutcome, CaseTask, run_cases
 from liaison_cli.cli import app, console
 from liaison_cli.cli.run import _json_summary  # the same object as `liaison run --json`
 from liaison_cli.results import check_output_file, check_sweep_output
-from liaison_cli.results.hdf5 import CampaignOverview, read_overview
+from liaison_cli.results.campaign_file import CampaignOverview, read_overview
 from liaison_cli.results.sweep_file import (
     STATUS_FAILED,
     STATUS_OK,

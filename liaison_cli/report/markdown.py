@@ -19,12 +19,8 @@ from matplotlib.figure import Figure
 
 from liaison_cli.campaign.result import CampaignResult
 from liaison_cli.report import figures
-from liaison_cli.results.hdf5 import (
-    StoredCampaign,
-    has_observability,
-    read_campaign,
-    read_observability,
-)
+from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
+from liaison_cli.results.observability_file import has_observability, read_observability
 from liaison_cli.results.sweep_file import StoredSweep, case_group, is_sweep_file, read_sweep
 
 _REPORT_NAME = "report.md"

@@ -14,23 +14,42 @@ Conventions
 - ``units`` is never empty: ``"1"`` marks dimensionless numbers, indices, flags and text.
   An array whose last axis mixes units says ``"see <labels dataset>"``, and the writer appends
   the distinct units found, e.g. ``"see estimation/state_units (m, m/s)"``.
-- ``frame`` is ``"none"`` for quantities that are not components in a reference frame.
+- ``frame`` is ``"state"`` for the datasets that hold states or state-space quantities
+  (truth, errors, sigmas, covariances, bounds): the writer puts the frame of the campaign's
+  states in their ``frame`` attribute and the meaning of ``t = 0`` in their ``epoch``
+  attribute (:class:`StateReference`); ``"none"`` for quantities that are not components in
+  a reference frame. ``epoch`` (a :class:`DatasetSpec` flag) marks the other datasets that
+  hold epochs, s since ``t = 0``: they carry the ``epoch`` attribute too.
+- Every axis is an HDF5 dimension of the same name (results.dimensions), so that netCDF
+  readers (xarray with h5netcdf) see named dimensions; a dataset that uses an axis twice
+  names the second one ``<axis>_column`` (``state,state_column``). :data:`DIMENSIONS` and
+  :data:`OBSERVABILITY_DIMENSIONS` say which dataset's length each axis has, from which
+  the writer and the reader check every shape (:func:`shape_problems`).
 - ``dtype`` is the storage type: ``float32`` only for the large per-run arrays
   (docs/design/results-file.md, "Precision"), ``str`` for UTF-8 text.
 - ``{spacecraft}``, ``{parameter}`` and ``{observable}`` in a path stand for a name (see
   :func:`path_for`).
 - :data:`OBSERVABILITY_LAYOUT` is the table of the ``observability/`` group that
   ``liaison observability`` adds (axes ``singular``: singular-value index, largest first;
-  ``rank``: most to least observable; ``window``: sliding window; ``day``: tracking day).
+  ``rank``: most to least observable; ``window``: sliding window; ``day``: tracking day;
+  ``spacecraft_state``: the spacecraft states alone, 6 per spacecraft, which the Gramian and
+  the effectiveness span, where ``state`` adds the bias parameters of the bound).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
-#: Root attribute ``format`` of every results file, and its ``format_version``.
+from liaison_cli.frames import Frame
+
+#: Root attribute ``format`` of every results file, and its ``format_version`` (2: HDF5
+#: dimension scales, ``measurements/values``, ``frame`` and ``epoch`` attributes of every state
+#: dataset, axes ``state,state_column`` of the covariances; the reader still reads 1).
 FORMAT_NAME = "liaison_results"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Oldest format version the reader accepts.
+OLDEST_FORMAT_VERSION = 1
 
 #: Units markers of arrays whose last axis mixes units: the labels dataset holding them.
 PER_STATE = "see estimation/state_units"
@@ -45,9 +64,36 @@ PER_PARAMETER = "unit of the parameter in estimation/state_units"
 COMPONENT_NAMES = ("x", "y", "z", "vx", "vy", "vz")
 COMPONENT_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s")
 
-#: Frame of states, errors and sigmas: the dynamics model's (CRTBP: Earth-Moon rotating).
-STATE_FRAME = "em_rotating"
+#: ``frame`` of a DatasetSpec holding states: the campaign's state frame fills it at write.
+IN_STATE_FRAME = "state"
 NO_FRAME = "none"
+#: ``epoch`` attribute while no calendar epoch exists (issue 12 adds ``epoch_utc``).
+NO_CALENDAR_EPOCH = "t=0 of the scenario (no calendar epoch)"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StateReference:
+    """Frame and epoch of the states a results file stores (their ``frame`` and ``epoch``
+    attributes).
+
+    Attributes
+    ----------
+    frame : Frame
+        Frame of the state components (the CRTBP's: the Earth-Moon rotating frame).
+    epoch : str
+        What ``t = 0`` of every time axis is. Today the scenario's start without a calendar
+        date (:data:`NO_CALENDAR_EPOCH`); an epoch with a date and time scale writes its
+        ISO 8601 text here, e.g. ``"2027-03-01T00:00:00 TDB"`` (:meth:`at`).
+    """
+
+    frame: Frame = Frame.EM_ROTATING
+    epoch: str = NO_CALENDAR_EPOCH
+
+    @classmethod
+    def at(cls, frame: Frame, epoch: object | None) -> StateReference:
+        """Return the reference of states in ``frame`` with time origin ``epoch``: any object
+        whose ``str`` is its ISO 8601 text and time scale, or None for no calendar epoch."""
+        return cls(frame=frame, epoch=NO_CALENDAR_EPOCH if epoch is None else str(epoch))
 
 
 class DatasetSpec(NamedTuple):
@@ -60,11 +106,15 @@ class DatasetSpec(NamedTuple):
     units : str
         Units attribute (``"1"`` when dimensionless; a ``PER_*`` marker for mixed units).
     frame : str
-        Reference frame of vector components, or ``"none"``.
+        ``"state"`` (:data:`IN_STATE_FRAME`) for components in the states' frame, or
+        ``"none"``.
     description : str
         One sentence.
     dtype : str
         Storage type: ``float64``, ``float32``, ``int64``, ``int8``, ``bool`` or ``str``.
+    epoch : bool
+        True when the values are epochs, s since ``t = 0``, or are in the states' frame: the
+        dataset carries the ``epoch`` attribute.
     """
 
     axes: str
@@ -72,10 +122,16 @@ class DatasetSpec(NamedTuple):
     frame: str
     description: str
     dtype: str
+    epoch: bool = False
+
+    @property
+    def axis_names(self) -> tuple[str, ...]:
+        """The axes in order; ``()`` for a scalar."""
+        return () if self.axes == "scalar" else tuple(self.axes.split(","))
 
 
-def _spec(axes, units, description, dtype="float64", frame=NO_FRAME) -> DatasetSpec:
-    return DatasetSpec(axes, units, frame, description, dtype)
+def _spec(axes, units, description, dtype="float64", frame=NO_FRAME, epoch=False) -> DatasetSpec:
+    return DatasetSpec(axes, units, frame, description, dtype, epoch or frame != NO_FRAME)
 
 
 #: SpacecraftSummary field -> (units, storage dtype, description); stored per spacecraft and
@@ -135,13 +191,19 @@ LAYOUT: dict[str, DatasetSpec] = {
         "scalar", "1", "JSON text of the resolved parameters (every default filled in)", "str"
     ),
     "time/t_s": _spec(
-        "time", "s", "stored filter epochs, s since the scenario epoch; t_s[0] is the a priori"
+        "time",
+        "s",
+        "stored filter epochs, s since the scenario epoch; t_s[0] is the a priori",
+        epoch=True,
     ),
     "time/stored_index": _spec(
         "time", "1", "index of each stored epoch in the campaign's full filter epoch grid", "int64"
     ),
     "time/measurement_t_s": _spec(
-        "measurement_time", "s", "measurement epochs (every one), s since the scenario epoch"
+        "measurement_time",
+        "s",
+        "measurement epochs (every one), s since the scenario epoch",
+        epoch=True,
     ),
     "truth/spacecraft": _spec("spacecraft", "1", "spacecraft names, in state order", "str"),
     "truth/component_names": _spec("component", "1", "names of the state components", "str"),
@@ -150,7 +212,7 @@ LAYOUT: dict[str, DatasetSpec] = {
         "spacecraft,time,component",
         PER_COMPONENT,
         "reference trajectory of each spacecraft at the stored epochs",
-        frame=STATE_FRAME,
+        frame=IN_STATE_FRAME,
     ),
     "estimation/state_names": _spec(
         "state", "1", "'<spacecraft>.<x, y, z, vx, vy or vz>', then estimated parameters", "str"
@@ -161,23 +223,23 @@ LAYOUT: dict[str, DatasetSpec] = {
         PER_STATE,
         "estimate minus truth after each stored epoch",
         "float32",
-        STATE_FRAME,
+        IN_STATE_FRAME,
     ),
     "estimation/sigmas": _spec(
         _RUN_TIME_STATE,
         PER_STATE,
         "filter 1-sigma (square root of the covariance diagonal) after each stored epoch",
         "float32",
-        STATE_FRAME,
+        IN_STATE_FRAME,
     ),
     "estimation/nees": _spec(
         "run,time", "1", "normalised estimation error squared over all states", "float32"
     ),
     "estimation/covariance": _spec(
-        "run,time,state,state",
+        "run,time,state,state_column",
         PER_STATE_PRODUCT,
         "full filter covariance at the stored epochs (only when requested)",
-        frame=STATE_FRAME,
+        frame=IN_STATE_FRAME,
     ),
     "measurements/observable_names": _spec(
         "observable", "1", "observable names, e.g. 'LUMIO-LPF.range'", "str"
@@ -188,6 +250,12 @@ LAYOUT: dict[str, DatasetSpec] = {
         PER_OBSERVABLE,
         "pre-fit residuals at every measurement epoch; NaN where no measurement",
         "float32",
+    ),
+    "measurements/values": _spec(
+        _RUN_MEAS_OBS,
+        PER_OBSERVABLE,
+        "simulated measurements (truth, noise, bias, clocks) the filter processed; NaN where "
+        "an observable was not measured",
     ),
     "measurements/nis": _spec(
         _RUN_MEAS_OBS,
@@ -246,7 +314,7 @@ LAYOUT: dict[str, DatasetSpec] = {
         "time,state",
         PER_STATE,
         "posterior Cramér-Rao bound 1-sigma of each state at the stored epochs (analysis/crlb.py)",
-        frame=STATE_FRAME,
+        frame=IN_STATE_FRAME,
     ),
     "summary/crlb_prior": _spec(
         "scalar", "1", "covariance the CRLB starts from: monte_carlo or filter", "str"
@@ -257,6 +325,14 @@ LAYOUT: dict[str, DatasetSpec] = {
     },
 }
 
+#: Dataset path -> DatasetSpec of a sweep file's own datasets (results/sweep_file.py); its
+#: cases hold :data:`LAYOUT` each.
+SWEEP_LAYOUT: dict[str, DatasetSpec] = {
+    "sweep/text": _spec("scalar", "1", "the sweep YAML exactly as given", "str"),
+    "sweep/base_text": _spec("scalar", "1", "the base scenario YAML exactly as given", "str"),
+    "sweep/case_names": _spec("case", "1", "case names, in sweep order", "str"),
+}
+
 #: Datasets a file may lack (written only on request or when there is something to write
 #: (measurement-model parameters), or absent from files written before the posterior CRLB was
 #: added).
@@ -264,6 +340,7 @@ OPTIONAL = frozenset(
     {
         "estimation/covariance",
         "estimation/crlb_sigmas",
+        "measurements/values",  # absent from files before format 2
         "summary/crlb_prior",
         "summary/consistency/nees_undefined_fraction",  # absent from files before issue 10
         "measurements/parameter_names",
@@ -290,7 +367,7 @@ GRAMIAN_FIELDS: dict[str, tuple[str, str, str, str]] = {
         "singular values of N = sum Phi^T H^T H Phi (paper eq. Neqn), largest first",
     ),
     "right_singular_vectors": (
-        "state,singular",
+        "spacecraft_state,singular",
         "1",
         "float64",
         "right singular vectors of N, column i for singular value i",
@@ -327,12 +404,17 @@ OBSERVABILITY_LAYOUT: dict[str, DatasetSpec] = {
         for name, (axes, units, dtype, text) in GRAMIAN_FIELDS.items()
     },
     "observability/gramian/matrix": _spec(
-        "state,state", PER_NORMALISATION, "the Gramian N itself, normalised"
+        "spacecraft_state,spacecraft_state_column",
+        PER_NORMALISATION,
+        "the Gramian N itself, normalised",
     ),
     "observability/local/window_s": _spec("scalar", "s", "length of the sliding windows"),
     "observability/local/step_s": _spec("scalar", "s", "spacing of the window starts"),
     "observability/local/t_start_s": _spec(
-        "window", "s", "window starts, s since the epoch; the Gramian is of the state there"
+        "window",
+        "s",
+        "window starts, s since the epoch; the Gramian is of the state there",
+        epoch=True,
     ),
     "observability/local/n_measurements": _spec(
         "window", "1", "scalar measurements in each window", "int64"
@@ -346,12 +428,14 @@ OBSERVABILITY_LAYOUT: dict[str, DatasetSpec] = {
     "observability/local/unobservability_index": _spec(
         "window", PER_NORMALISATION + " (reciprocal)", "1 / smallest singular value per window"
     ),
-    "observability/crlb/t_s": _spec("time", "s", "epochs of the bound; t_s[0] is the a priori"),
+    "observability/crlb/t_s": _spec(
+        "time", "s", "epochs of the bound; t_s[0] is the a priori", epoch=True
+    ),
     "observability/crlb/sigmas": _spec(
         "time,state",
         PER_OBSERVABILITY_STATE,
         "posterior Cramér-Rao bound 1-sigma of each state, continuous tracking",
-        frame=STATE_FRAME,
+        frame=IN_STATE_FRAME,
     ),
     "observability/crlb/position_bound_m": _spec(
         "spacecraft,time", "m", "sqrt(trace) of each spacecraft's position CRLB"
@@ -359,12 +443,16 @@ OBSERVABILITY_LAYOUT: dict[str, DatasetSpec] = {
     "observability/crlb/velocity_bound_m_s": _spec(
         "spacecraft,time", "m/s", "sqrt(trace) of each spacecraft's velocity CRLB"
     ),
-    "observability/effectiveness/t_s": _spec("measurement_time", "s", "measurement epochs"),
+    "observability/effectiveness/t_s": _spec(
+        "measurement_time", "s", "measurement epochs", epoch=True
+    ),
     "observability/effectiveness/instantaneous": _spec(
-        "measurement_time,state", "1", "1 - P+_ii / P-_ii of each epoch's measurements"
+        "measurement_time,spacecraft_state", "1", "1 - P+_ii / P-_ii of each epoch's measurements"
     ),
     "observability/effectiveness/cumulative": _spec(
-        "measurement_time,state", "1", "1 - P+_ii / Pbar_ii: variance removed by all data so far"
+        "measurement_time,spacecraft_state",
+        "1",
+        "1 - P+_ii / Pbar_ii: variance removed by all data so far",
     ),
     **{
         f"observability/effectiveness/{block}_{kind}": _spec(
@@ -378,8 +466,8 @@ OBSERVABILITY_LAYOUT: dict[str, DatasetSpec] = {
     "observability/tracking/budget_s": _spec("scalar", "s", "tracking time per day"),
     "observability/tracking/step_s": _spec("scalar", "s", "spacing of candidate window starts"),
     "observability/tracking/day": _spec("day", "1", "day index from the epoch", "int64"),
-    "observability/tracking/start_s": _spec("day", "s", "recommended window start"),
-    "observability/tracking/stop_s": _spec("day", "s", "recommended window stop"),
+    "observability/tracking/start_s": _spec("day", "s", "recommended window start", epoch=True),
+    "observability/tracking/stop_s": _spec("day", "s", "recommended window stop", epoch=True),
     "observability/tracking/n_measurements": _spec(
         "day", "1", "scalar measurements in the window", "int64"
     ),
@@ -400,6 +488,100 @@ OBSERVABILITY_OPTIONAL = frozenset(
     {f"observability/by_observable/{{observable}}/{name}" for name in GRAMIAN_FIELDS}
     | {path for path in OBSERVABILITY_LAYOUT if path.startswith("observability/tracking/")}
 )
+
+#: Axis -> the dataset whose length is the axis' length (an int: a fixed length), for the
+#: campaign datasets; ``<axis>_column`` is the second use of an axis in one dataset.
+DIMENSIONS: dict[str, str | int] = {
+    "run": "runs/status",
+    "time": "time/t_s",
+    "measurement_time": "time/measurement_t_s",
+    "spacecraft": "truth/spacecraft",
+    "component": "truth/component_names",
+    "state": "estimation/state_names",
+    "state_column": "estimation/state_names",
+    "observable": "measurements/observable_names",
+    "parameter": "measurements/parameter_names",
+    "bound": 2,
+}
+
+#: The same for the ``observability/`` group: its ``time`` is the bound's own grid, and the
+#: Gramian and the effectiveness are of the ``spacecraft_state`` (6 per spacecraft, no
+#: parameters), where the bound's ``state`` includes the bias parameters it considers.
+OBSERVABILITY_DIMENSIONS: dict[str, str | int] = {
+    "spacecraft": "observability/spacecraft",
+    "state": "observability/state_names",
+    "spacecraft_state": "observability/gramian/ranking",
+    "spacecraft_state_column": "observability/gramian/ranking",
+    "observable": "observability/observable_names",
+    "singular": "observability/gramian/singular_values",
+    "rank": "observability/gramian/ranking",
+    "window": "observability/local/t_start_s",
+    "time": "observability/crlb/t_s",
+    "measurement_time": "observability/effectiveness/t_s",
+    "day": "observability/tracking/day",
+}
+
+
+def axis_lengths(
+    shapes: dict[str, tuple[int, ...]], dimensions: dict[str, str | int]
+) -> dict[str, int]:
+    """Return the length of each axis whose defining dataset is in ``shapes``.
+
+    Parameters
+    ----------
+    shapes : dict[str, tuple[int, ...]]
+        Dataset path (a LAYOUT key) -> its shape.
+    dimensions : dict[str, str | int]
+        :data:`DIMENSIONS` or :data:`OBSERVABILITY_DIMENSIONS`.
+    """
+    lengths = {}
+    for axis, source in dimensions.items():
+        if isinstance(source, int):
+            lengths[axis] = source
+        elif len(shapes.get(source, ())) >= 1:
+            lengths[axis] = int(shapes[source][0])
+    return lengths
+
+
+def shape_problems(
+    shapes: dict[str, tuple[int, ...]],
+    layout: dict[str, DatasetSpec],
+    dimensions: dict[str, str | int],
+    *,
+    names: dict[str, str] | None = None,
+) -> list[str]:
+    """Return one sentence per dataset whose shape disagrees with its LAYOUT axes.
+
+    Each axis has the length of its defining dataset (``dimensions``); an axis whose defining
+    dataset is absent from ``shapes`` is checked for its presence only.
+
+    Parameters
+    ----------
+    shapes : dict[str, tuple[int, ...]]
+        Dataset path (a key of ``layout``) -> its shape.
+    layout : dict[str, DatasetSpec]
+        :data:`LAYOUT` or :data:`OBSERVABILITY_LAYOUT`.
+    dimensions : dict[str, str | int]
+        The axis lengths' sources for ``layout``.
+    names : dict[str, str], optional
+        What to call each dataset in the sentences (e.g. the CampaignResult field a writer
+        was given); the path by default.
+    """
+    lengths = axis_lengths(shapes, dimensions)
+    problems = []
+    for key, shape in shapes.items():
+        axes = layout[key].axis_names
+        expected = tuple(lengths.get(axis) for axis in axes)
+        if len(shape) != len(axes) or any(
+            want is not None and got != want for got, want in zip(shape, expected, strict=False)
+        ):
+            text = ", ".join("?" if n is None else str(n) for n in expected)
+            problems.append(
+                f"{(names or {}).get(key, key)} has shape {tuple(shape)}, expected "
+                f"({', '.join(axes)}) = ({text}{',' if len(axes) == 1 else ''})"
+            )
+    return problems
+
 
 #: Run status attribute names on ``runs/status``.
 STATUS_CODES_ATTR = "status_codes"
@@ -467,8 +649,25 @@ def layout_markdown(
     ]
     for path, spec in layout.items():
         marker = " (optional)" if path in optional_paths else ""
+        frame = spec.frame if spec.frame != NO_FRAME or not spec.epoch else "none; epoch"
         lines.append(
-            f"| `{path}`{marker} | {spec.axes} | {spec.units} | {spec.frame} | {spec.dtype} "
+            f"| `{path}`{marker} | {spec.axes} | {spec.units} | {frame} | {spec.dtype} "
             f"| {spec.description} |"
         )
+    return "\n".join(lines) + "\n"
+
+
+def dimensions_markdown(dimensions: dict[str, str | int] | None = None) -> str:
+    """Return a dimensions table (axis, length from) as Markdown, for the design note.
+
+    Parameters
+    ----------
+    dimensions
+        :data:`DIMENSIONS` by default, or :data:`OBSERVABILITY_DIMENSIONS`.
+    """
+    dimensions = DIMENSIONS if dimensions is None else dimensions
+    lines = ["| dimension | length of |", "| --- | --- |"]
+    for axis, source in dimensions.items():
+        length = f"{source} (fixed)" if isinstance(source, int) else f"`{source}`"
+        lines.append(f"| `{axis}` | {length} |")
     return "\n".join(lines) + "\n"

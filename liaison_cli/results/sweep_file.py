@@ -1,5 +1,5 @@
 """Sweep results files: every case of a sweep in one HDF5 file, one group per case with the
-layout of a ``liaison run`` file (hdf5.py), written so that a killed sweep resumes.
+layout of a ``liaison run`` file (campaign_file.py), written so that a killed sweep resumes.
 
 Layout
 ------
@@ -19,7 +19,7 @@ Layout
 
 Resume
 ------
-Each finished case is written at once, by :func:`~liaison_cli.results.hdf5.write_campaign`
+Each finished case is written at once, by :func:`~liaison_cli.results.campaign_file.write_campaign`
 (atomic: locked temporary name, then rename), to its own part file
 ``<output>.parts/<fingerprint>.h5``. :func:`finished_cases` finds the cases already done, in
 part files and in an existing output; :func:`write_sweep` copies them (HDF5 object copy: the
@@ -35,7 +35,6 @@ work, an output that holds another sweep (another ``sweep_name``) or is not a sw
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -43,13 +42,14 @@ from pathlib import Path
 from typing import Any
 
 import h5py
-import numpy as np
 
 from liaison_cli.campaign.result import CampaignResult
 from liaison_cli.errors import OutputPathError, ResultsFileError
 from liaison_cli.results.atomic import HDF5_LOCKING, atomic_output, remove_stale_in
-from liaison_cli.results.hdf5 import write_campaign
-from liaison_cli.results.layout import FORMAT_NAME, escape_name
+from liaison_cli.results.campaign_file import write_campaign
+from liaison_cli.results.dimensions import attach_dimension_scales
+from liaison_cli.results.io import ItemList, check_format, utc_timestamp, write_dataset
+from liaison_cli.results.layout import FORMAT_NAME, SWEEP_LAYOUT, StateReference, escape_name
 from liaison_cli.results.reading import Reader, file_format, guarded, open_file, text
 
 #: Root attribute ``format`` of a sweep file, and its ``format_version``.
@@ -58,12 +58,6 @@ SWEEP_FORMAT_VERSION = 1
 CASES_GROUP = "cases"
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
-
-_TEXT_DATASETS = {
-    "sweep/text": "the sweep YAML exactly as given",
-    "sweep/base_text": "the base scenario YAML exactly as given",
-    "sweep/case_names": "case names, in sweep order",
-}
 
 
 @dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
@@ -171,7 +165,7 @@ def write_case_part(
     fingerprint : str
         The case's fingerprint (its part file's name).
     result, scenario_text, resolved_parameters, software_version, store_every_s
-        As for :func:`~liaison_cli.results.hdf5.write_campaign`.
+        As for :func:`~liaison_cli.results.campaign_file.write_campaign`.
     scenario_fingerprint : str, optional
         The case scenario's ``Scenario.fingerprint`` (the case group's root attribute).
     """
@@ -346,7 +340,7 @@ def write_sweep(
         "format": SWEEP_FORMAT_NAME,
         "format_version": SWEEP_FORMAT_VERSION,
         "software_version": software_version,
-        "created": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "created": utc_timestamp(),
         "sweep_name": sweep_name,
         "sweep_seed": int(sweep_seed),
         "seeds": seeds,
@@ -360,14 +354,7 @@ def write_sweep(
     ):
         for key, value in root_attrs.items():
             file.attrs[key] = value
-        texts = {"sweep/text": sweep_text, "sweep/base_text": base_text}
-        texts["sweep/case_names"] = names
-        for key, value in texts.items():
-            data = value if isinstance(value, str) else np.asarray(value, dtype=object)
-            dataset = file.create_dataset(key, data=data, dtype=h5py.string_dtype())
-            dataset.attrs["units"] = "1"
-            dataset.attrs["axes"] = "scalar" if isinstance(value, str) else "case"
-            dataset.attrs["description"] = _TEXT_DATASETS[key]
+        _write_sweep_texts(file, sweep_text, base_text, names)
         cases_group = file.create_group(CASES_GROUP, track_order=True)
         for record, source in cases:
             escaped = escape_name(record.name)
@@ -393,18 +380,14 @@ def read_sweep(path: str | os.PathLike) -> StoredSweep:
     path = Path(path)
     with open_file(path, what="sweep file", writer="'liaison sweep'") as file, guarded(path):
         read = Reader(file, path, required_by=_REQUIRED_BY)
-        found = text(read.attribute("", "format", ""))
-        if found != SWEEP_FORMAT_NAME:
-            raise ResultsFileError(
-                f"{path} is not a liaison sweep file (root attribute format={found!r}, expected "
-                f"{SWEEP_FORMAT_NAME!r}); give a file written by 'liaison sweep'"
-            )
-        version = int(read.attribute("", "format_version"))
-        if version > SWEEP_FORMAT_VERSION:
-            raise ResultsFileError(
-                f"{path} has sweep format version {version}, this liaison reads up to "
-                f"{SWEEP_FORMAT_VERSION}; upgrade liaison to read it"
-            )
+        check_format(
+            read,
+            name=SWEEP_FORMAT_NAME,
+            newest=SWEEP_FORMAT_VERSION,
+            oldest=1,
+            what="sweep",
+            writer="'liaison sweep'",
+        )
         records = []
         for name in read.strings("sweep/case_names"):
             group = case_group(name)
@@ -481,8 +464,20 @@ def _record_attrs(record: SweepCaseRecord) -> dict[str, Any]:
     }
 
 
+def _write_sweep_texts(file: h5py.File, sweep_text: str, base_text: str, names: list[str]) -> None:
+    """Write the ``sweep/`` datasets (SWEEP_LAYOUT), with their dimension scale (``case``)."""
+    items = ItemList(SWEEP_LAYOUT, labels={}, reference=StateReference())
+    items.add("sweep/text", sweep_text)
+    items.add("sweep/base_text", base_text)
+    items.add("sweep/case_names", names)
+    for item in items:
+        write_dataset(file, item)
+    attach_dimension_scales(file["sweep"])
+
+
 def _copy_campaign(source: CaseSource, destination: h5py.Group, name: str) -> None:
-    """Copy a stored campaign (a file's root or a group, with its attributes) into a group."""
+    """Copy a stored campaign (a file's root or a group, with its attributes) into a group,
+    and attach its dimension scales again (an HDF5 copy leaves their references dangling)."""
     where = f"{source.path}{'' if source.group is None else ':' + source.group}"
     if not source.path.is_file():
         raise ResultsFileError(
@@ -500,6 +495,7 @@ def _copy_campaign(source: CaseSource, destination: h5py.Group, name: str) -> No
             file.copy(node, destination, name=name)
         except (OSError, RuntimeError, KeyError) as error:
             raise read.damaged(source.group or "", error, "campaign") from error
+    attach_dimension_scales(destination[name], relink=True)
 
 
 #: What a sweep file's missing object is required by, for the messages.

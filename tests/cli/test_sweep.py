@@ -27,7 +27,9 @@ BASE = REPO / "scenarios" / "paper" / "baseline.yaml"
 runner = CliRunner()
 
 #: What differs between two runs of the same sweep: the writing time and the wall times.
-VOLATILE_ATTRIBUTES = {"created"}
+#: "created", and HDF5's dimension-scale bookkeeping: object references, file addresses that
+#: depend on the order of writing (tests/unit/results/test_netcdf_view.py checks the dimensions).
+VOLATILE_ATTRIBUTES = {"created", "DIMENSION_LIST", "REFERENCE_LIST"}
 VOLATILE_DATASETS = ("run/elapsed_s",)
 
 

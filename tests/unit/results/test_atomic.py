@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from liaison_cli.results import atomic, hdf5, read_campaign
+from liaison_cli.results import atomic, io, read_campaign
 from liaison_cli.results.atomic import (
     is_stale,
     remove_stale_in,
@@ -80,7 +80,7 @@ def test_the_temporary_stays_locked_while_written_and_until_renamed(
 ):
     out = tmp_path / "results.h5"
     seen: list[tuple[str, bool]] = []
-    real_write, real_replace = hdf5._write_dataset, atomic.os.replace
+    real_write, real_replace = io.write_dataset, atomic.os.replace
 
     def writing(file, item):
         if item.path == "estimation/errors":
@@ -92,7 +92,7 @@ def test_the_temporary_stays_locked_while_written_and_until_renamed(
         seen.append(("renaming", is_stale(source)))
         real_replace(source, destination)
 
-    monkeypatch.setattr(hdf5, "_write_dataset", writing)
+    monkeypatch.setattr(io, "write_dataset", writing)
     monkeypatch.setattr(atomic.os, "replace", replacing)
     synthetic._write(out, synthetic._synthetic_result())
     assert seen == [("writing", False), ("renaming", False)]

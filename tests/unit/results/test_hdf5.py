@@ -29,19 +29,21 @@ from liaison_cli.campaign.result import (
     SpacecraftSummary,
 )
 from liaison_cli.errors import ResultsFileError
-from liaison_cli.results import hdf5
-from liaison_cli.results.hdf5 import (
+from liaison_cli.results import io
+from liaison_cli.results.campaign_file import (
     read_campaign,
     read_overview,
     read_summary,
-    round_significant_bits,
-    stored_epoch_index,
     write_campaign,
 )
+from liaison_cli.results.dimensions import is_dimension_only
+from liaison_cli.results.io import round_significant_bits, stored_epoch_index
 from liaison_cli.results.layout import (
     FORMAT_NAME,
     FORMAT_VERSION,
+    IN_STATE_FRAME,
     LAYOUT,
+    NO_CALENDAR_EPOCH,
     OBSERVABILITY_LAYOUT,
     OBSERVABILITY_OPTIONAL,
     OPTIONAL,
@@ -115,9 +117,14 @@ def _synthetic_result(
     noise = np.array([3.0, 1e-3])[:m]
     residuals = noise * rng.standard_normal((n_runs, K, m))
     nis = (residuals / (1.05 * noise)) ** 2
+    # a range of 60,000-90,000 km and a range-rate of +-300 m/s varying over a day, plus noise
+    day = 2 * np.pi * t_s[1:, None] / 86400.0
+    true_values = np.array([7.5e7, 0.0])[:m] + np.array([1.5e7, 300.0])[:m] * np.sin(day)
+    values = true_values + noise * rng.standard_normal((n_runs, K, m))
     if gap_every:
         residuals[:, ::gap_every, :] = np.nan  # no measurement (occultation)
         nis[:, ::gap_every, :] = np.nan
+        values[:, ::gap_every, :] = np.nan
     status = np.full(n_runs, STATUS_OK, dtype=np.int8)
     fail_epoch = np.full(n_runs, -1, dtype=np.int64)
     if n_runs >= 3:
@@ -186,6 +193,7 @@ def _synthetic_result(
         parameter_units=("m", "m/s"),
         parameter_strategies=("estimated", "considered"),
         true_parameters=rng.normal(0.0, 1.0, (n_runs, 2)),
+        measurement_values=values,
     )
 
 
@@ -240,9 +248,7 @@ def test_every_epoch_at_full_precision_round_trips_bit_for_bit(tmp_path):
     _assert_result_equal(stored.result, written, index=np.arange(len(written.t_s)), bits=None)
     assert _same(stored.result.summary, written.summary)
     assert stored.scenario_text == SCENARIO_TEXT
-    assert stored.resolved_parameters == json.loads(
-        json.dumps(RESOLVED, default=hdf5._json_default)
-    )
+    assert stored.resolved_parameters == json.loads(json.dumps(RESOLVED, default=io.json_default))
     assert stored.software_version == "0.1.0"
     assert stored.format_version == FORMAT_VERSION
     assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", stored.created_utc)
@@ -298,11 +304,14 @@ def _layout_pattern(template: str) -> re.Pattern:
 
 
 def _datasets(path) -> dict[str, dict]:
+    """Every dataset's attributes by path, but the dimension scales that hold no data."""
     found = {}
     with h5py.File(path, "r") as file:
         file.visititems(
             lambda name, obj: (
-                found.__setitem__(name, dict(obj.attrs)) if isinstance(obj, h5py.Dataset) else None
+                found.__setitem__(name, dict(obj.attrs))
+                if isinstance(obj, h5py.Dataset) and not is_dimension_only(obj)
+                else None
             )
         )
     return found
@@ -320,9 +329,14 @@ def test_every_dataset_is_in_the_layout_and_carries_its_attributes(tmp_path):
         matched.add(templates[0])
         spec = LAYOUT[templates[0]]
         assert isinstance(attrs["units"], str) and attrs["units"], name
-        assert attrs["axes"] == spec.axes and attrs["frame"] == spec.frame, name
+        frame = "em_rotating" if spec.frame == IN_STATE_FRAME else "none"
+        assert attrs["axes"] == spec.axes and attrs["frame"] == frame, name
+        assert attrs.get("epoch") == (NO_CALENDAR_EPOCH if spec.epoch else None), name
         assert attrs["description"] == spec.description, name
     assert matched == set(LAYOUT)
+    for name in ("truth/states", "estimation/errors", "estimation/sigmas", "estimation/covariance"):
+        assert datasets[name]["frame"] == "em_rotating", name
+    assert datasets["measurements/values"]["column_units"].tolist() == ["m", "m/s"]
     assert datasets["estimation/errors"]["units"] == "see estimation/state_units (m, m/s)"
     assert datasets["measurements/residuals"]["units"] == (
         "see measurements/observable_units (m, m/s)"
@@ -408,7 +422,7 @@ def test_full_covariance_is_stored_at_the_stride(tmp_path):
 def test_a_failed_write_leaves_nothing_and_keeps_the_previous_file(tmp_path, monkeypatch):
     output = tmp_path / "results.h5"
     output.write_bytes(b"previous results")
-    real_write = hdf5._write_dataset
+    real_write = io.write_dataset
     written_paths = []
 
     def failing_write(file, item):
@@ -417,7 +431,7 @@ def test_a_failed_write_leaves_nothing_and_keeps_the_previous_file(tmp_path, mon
         written_paths.append(item.path)
         real_write(file, item)
 
-    monkeypatch.setattr(hdf5, "_write_dataset", failing_write)
+    monkeypatch.setattr(io, "write_dataset", failing_write)
     with pytest.raises(OSError, match="simulated"):
         _write(output, _synthetic_result())
     assert "estimation/errors" in written_paths  # it failed midway, not before starting
@@ -484,21 +498,33 @@ def test_round_significant_bits_bounds_the_relative_error_and_passes_nan_and_inf
     assert round_significant_bits(np.array([1.0 + 2.0**-12]), 12)[0] == 1.0  # tie to even
 
 
-def test_paper_sized_campaign_file_is_under_15_mb(tmp_path):
-    """100 runs, 14 days at 60 s (20161 epochs), 12 states, 1 observable: about 13 MB.
+def test_paper_sized_campaign_file_size(tmp_path):
+    """100 runs, 14 days at 60 s (20161 epochs), 12 states, 1 observable.
 
-    No measurement gaps (NaN compresses to nothing), so this is the largest such file.
+    No measurement gaps (NaN compresses to nothing), so this is the largest such file. The
+    datasets a format 1 file held take about 13 MB, under 15 MB; the measurement values
+    (float64, exact: re-filtering needs every bit) add what gzip leaves of 16 MB of values
+    whose low bytes are noise: shuffle groups the bytes of the slowly varying range's sign,
+    exponent and leading mantissa, which compress away, so at most 3/4 of the raw size.
     """
     result = _synthetic_result(n_runs=100, n_epochs=20161, gap_every=None)
     path = _write(tmp_path / "paper.h5", result)
     size_mb = path.stat().st_size / 1e6
-    print(f"paper-sized results file: {size_mb:.2f} MB")
-    assert size_mb <= 15.0
     with h5py.File(path, "r") as f:
+        values = f["measurements/values"]
+        values_mb = values.id.get_storage_size() / 1e6
+        raw_values_mb = values.size * values.dtype.itemsize / 1e6
+        assert values.dtype == np.float64 and values.chunks == (1, 20160, 1)
         residuals = f["measurements/residuals"]
         assert residuals.compression == "gzip" and residuals.shuffle
         assert residuals.chunks == (1, 20160, 1)  # one run per chunk
         assert f["estimation/errors"].shape == (100, 673, 12)  # 14 days every 1800 s, + t_s[0]
+    print(
+        f"paper-sized results file: {size_mb:.2f} MB, of which measurement values "
+        f"{values_mb:.2f} MB ({raw_values_mb:.2f} MB raw)"
+    )
+    assert size_mb - values_mb <= 15.0
+    assert values_mb <= 0.75 * raw_values_mb
 
 
 def test_design_note_lists_every_dataset_of_the_layout():
