@@ -611,3 +611,28 @@ def test_availability_and_warnings_round_trip(tmp_path):
     written = dataclasses.replace(written, summary=summary)
     read = read_summary(_write(tmp_path / "r.h5", written))
     assert read.availability == availability and read.warnings == (warning,)
+
+
+def test_reads_format_1_files_and_refuses_older_ones_naming_both_versions(tmp_path):
+    """A format 1 file: no measurement values, no epoch attributes, no dimension scales."""
+    written = _synthetic_result()
+    path = _write(tmp_path / "v1.h5", written)
+    with h5py.File(path, "a") as f:
+        f.attrs["format_version"] = 1
+        del f["measurements/values"]
+        scales = []
+        f.visititems(lambda name, obj: scales.append(name) if is_dimension_only(obj) else None)
+        for name in scales:
+            del f[name]
+        f.visititems(
+            lambda name, obj: [obj.attrs.__delitem__(a) for a in ("epoch",) if a in obj.attrs]
+        )
+    stored = read_campaign(path)
+    assert stored.format_version == 1 and stored.result.measurement_values is None
+    assert stored.state_reference.frame.value == "em_rotating"
+    assert stored.state_reference.epoch == NO_CALENDAR_EPOCH
+    np.testing.assert_array_equal(stored.result.true_bias, written.true_bias)
+    with h5py.File(path, "a") as f:
+        f.attrs["format_version"] = 0
+    with pytest.raises(ResultsFileError, match=r"format version 0, this liaison reads versions 1"):
+        read_campaign(path)
