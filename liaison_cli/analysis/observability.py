@@ -32,12 +32,7 @@ import numpy as np
 from liaison_cli.dynamics.propagate import Dynamics, propagate
 from liaison_cli.errors import InputError
 from liaison_cli.frames import CanonicalUnits
-from liaison_cli.measurements.crosslink import (
-    predict_range,
-    predict_range_light_time,
-    predict_range_rate,
-)
-from liaison_cli.measurements.simulate import Observable, ObservableSpec
+from liaison_cli.measurements.observables import Observable, ObservableSpec, predict
 
 #: Component names of one spacecraft's state, in state order.
 STATE_COMPONENTS = ("x", "y", "z", "vx", "vy", "vz")
@@ -263,15 +258,11 @@ def linearise_along_truth(
     partials = np.zeros((K, m, 6 * n_sc))
     frame_rate_rad_s = 1.0 / dynamics.units.time_s
     for j, spec in enumerate(specs):
-        a, b = states[spec.initiator, 1:], states[spec.transponder, 1:]
-        if spec.observable is Observable.RANGE_RATE:
-            p = predict_range_rate(a, b)
-        elif spec.light_time:
-            p = predict_range_light_time(a, b, frame_rate_rad_s=frame_rate_rad_s)
-        else:
-            p = predict_range(a, b)
-        partials[:, j, 6 * spec.initiator : 6 * spec.initiator + 6] += p.partials_a
-        partials[:, j, 6 * spec.transponder : 6 * spec.transponder + 6] += p.partials_b
+        # the one measurement model (measurements/kernels.py), as the filter linearises it
+        p = predict(spec, states[:, 1:], frame_rate_rad_s=frame_rate_rad_s)
+        i, t = 6 * spec.initiator, 6 * spec.transponder
+        partials[:, j, i : i + 6] += p.partials_initiator
+        partials[:, j, t : t + 6] += p.partials_transponder
     return ObservationArc(
         spacecraft=tuple(spacecraft),
         observable_names=tuple(observable_names),

@@ -40,7 +40,7 @@ from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError, NoMeasurementError
 from liaison_cli.estimation import batch_filter
-from liaison_cli.measurements.crosslink import predict_range
+from liaison_cli.measurements.observables import distance_m
 from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear, measurement_epochs
 from liaison_cli.measurements.simulate import Observable, ObservableSpec, true_observables
 
@@ -415,7 +415,7 @@ def _sigma_per_epoch(setup: CampaignSetup, truth: np.ndarray, closes: np.ndarray
     cols = []
     for j, obs in enumerate(setup.observables):
         if callable(obs.sigma):
-            distance = predict_range(truth[obs.spec.initiator], truth[obs.spec.transponder]).value
+            distance = distance_m(truth[obs.spec.initiator], truth[obs.spec.transponder])
             col = np.full(truth.shape[1], np.nan)
             if closes[:, j].any():
                 col[closes[:, j]] = np.asarray(obs.sigma(distance[closes[:, j]]), dtype=float)
@@ -533,15 +533,7 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         if fs.process_noise_form is ProcessNoiseForm.PAPER
         else batch_filter.Q_FORM_CONTINUOUS
     )
-    kind = np.array(
-        [
-            batch_filter.OBS_RANGE
-            if o.spec.observable is Observable.RANGE
-            else batch_filter.OBS_RANGE_RATE
-            for o in setup.observables
-        ],
-        dtype=np.int64,
-    )
+    kind = np.array([o.spec.code for o in setup.observables], dtype=np.int64)
 
     # per-run randomness
     run_seqs = np.random.SeedSequence(seed).spawn(n_runs)

@@ -19,9 +19,13 @@ import numba
 import numpy as np
 
 from liaison_cli.dynamics.propagate import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.measurements import kernels as measurement_kernels
 
-OBS_RANGE = 0
-OBS_RANGE_RATE = 1
+#: Observable kinds of the kernel: the codes of measurements/kernels.py, which
+#: ``measurements.observables.ObservableSpec.code`` derives from the scenario.
+OBS_RANGE = measurement_kernels.RANGE
+OBS_RANGE_RATE = measurement_kernels.RANGE_RATE
+OBS_RANGE_LIGHT_TIME = measurement_kernels.RANGE_LIGHT_TIME
 
 STATUS_OK = 0
 STATUS_INTEGRATION_FAILED = 1
@@ -179,41 +183,29 @@ def _all_finite(x):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _measurement_partial(x, a, b, kind, est_idx, est_coef, dt_ref, hidx, hval):
-    """Predicted value ``h(x)`` of a range (rate) between state blocks ``a`` and ``b``, plus its
-    estimated parameters' terms, and its nonzero partials: ``H[hidx[k]] = hval[k]`` for
-    ``k < nh``. Returns ``(h, nh)``.
+def _measurement_partial(x, a, b, kind, frame_rate_rad_s, est_idx, est_coef, dt_ref, hidx, hval):
+    """Predicted value ``h(x)`` of the observable ``kind`` (``OBS_*``) between the initiator's
+    state block ``a`` and the transponder's ``b``, plus its estimated parameters' terms, and
+    its nonzero partials: ``H[hidx[k]] = hval[k]`` for ``k < nh``. Returns ``(h, nh)``.
 
-    Parameter term ``e`` (``est_idx[e] >= 0``) has the partial ``est_coef[e, 0] + est_coef[e,
-    1] dt_ref`` (``dt_ref``: time since the a-priori epoch, s) and adds partial times
-    ``x[est_idx[e]]`` to ``h``: a constant bias (1, 0), a clock offset on a range (1, 0), a
-    clock drift on a range (0, 1) or on a range-rate (1, 0)."""
-    dr0 = x[a] - x[b]
-    dr1 = x[a + 1] - x[b + 1]
-    dr2 = x[a + 2] - x[b + 2]
-    rho = np.sqrt(dr0 * dr0 + dr1 * dr1 + dr2 * dr2)
-    u0, u1, u2 = dr0 / rho, dr1 / rho, dr2 / rho
+    The observable and its partials are the one measurement model's
+    (``measurements.kernels.observe``; ``frame_rate_rad_s``: the states' frame rotation rate,
+    rad/s, for the light-time range); a range has no velocity partials, so its six zeros are
+    left out of ``H``. Parameter term ``e`` (``est_idx[e] >= 0``) has the partial
+    ``est_coef[e, 0] + est_coef[e, 1] dt_ref`` (``dt_ref``: time since the a-priori epoch, s)
+    and adds partial times ``x[est_idx[e]]`` to ``h``: a constant bias (1, 0), a clock offset
+    on a range (1, 0), a clock drift on a range (0, 1) or on a range-rate (1, 0)."""
+    h = measurement_kernels.observe(kind, x[a : a + 6], x[b : b + 6], frame_rate_rad_s, hval)
     if kind == OBS_RANGE:
-        h = rho
         for i in range(3):
             hidx[i] = a + i
             hidx[3 + i] = b + i
-        hval[0], hval[1], hval[2] = u0, u1, u2
-        hval[3], hval[4], hval[5] = -u0, -u1, -u2
+            hval[3 + i] = hval[6 + i]
         nh = 6
     else:
-        w0 = x[a + 3] - x[b + 3]
-        w1 = x[a + 4] - x[b + 4]
-        w2 = x[a + 5] - x[b + 5]
-        h = u0 * w0 + u1 * w1 + u2 * w2
-        p0, p1, p2 = (w0 - h * u0) / rho, (w1 - h * u1) / rho, (w2 - h * u2) / rho
         for i in range(6):
             hidx[i] = a + i
             hidx[6 + i] = b + i
-        hval[0], hval[1], hval[2] = p0, p1, p2
-        hval[3], hval[4], hval[5] = u0, u1, u2
-        hval[6], hval[7], hval[8] = -p0, -p1, -p2
-        hval[9], hval[10], hval[11] = -u0, -u1, -u2
         nh = 12
     for e in range(est_idx.shape[0]):
         ie = est_idx[e]
@@ -383,6 +375,8 @@ def _run_filter_kernel(
     n_dyn = 6 * n_sc
     q = B.shape[0]
     vel_unit = length_m / time_s
+    # the estimates are in the dynamics' rotating frame, turning at 1 / time_s (light-time range)
+    frame_rate_rad_s = 1.0 / time_s
     scale = np.empty(6)
     scale[:3] = length_m
     scale[3:] = vel_unit
@@ -497,6 +491,7 @@ def _run_filter_kernel(
                             6 * obs_a[jo],
                             6 * obs_b[jo],
                             obs_kind[jo],
+                            frame_rate_rad_s,
                             obs_est[jo],
                             obs_est_coef[jo],
                             dt_ref,

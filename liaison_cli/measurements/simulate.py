@@ -8,48 +8,12 @@ workers, and can be rerun alone.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from enum import Enum
-
 import numpy as np
 
 from liaison_cli.errors import InputError
-from liaison_cli.measurements.crosslink import (
-    predict_range,
-    predict_range_light_time,
-    predict_range_rate,
-)
+from liaison_cli.measurements.observables import Observable, ObservableSpec, predict
 
-
-class Observable(Enum):
-    """What a crosslink measures (two-way)."""
-
-    RANGE = "range"
-    RANGE_RATE = "range_rate"
-
-    @property
-    def unit(self) -> str:
-        return "m" if self is Observable.RANGE else "m/s"
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ObservableSpec:
-    """One observable of one link: the spacecraft indices of its ends and its model.
-
-    Attributes
-    ----------
-    initiator, transponder : int
-        Indices of the link's ends in the trajectory array (the initiator forms the two-way
-        measurement).
-    observable : Observable
-    light_time : bool
-        Range only: light-time corrected two-way range (crosslink.predict_range_light_time).
-    """
-
-    initiator: int
-    transponder: int
-    observable: Observable
-    light_time: bool = False
+__all__ = ["Observable", "ObservableSpec", "run_seeds", "simulate_measurements", "true_observables"]
 
 
 def run_seeds(seed: int, n_runs: int) -> list[np.random.SeedSequence]:
@@ -71,17 +35,14 @@ def true_observables(
         ``(n_spacecraft, n_epochs, 6)`` truth states at the measurement epochs, m and m/s.
     frame_rate_rad_s
         Rotation rate of the states' frame (light-time model only), rad/s.
+
+    Notes
+    -----
+    Each observable is its spec's model in the one measurement kernel
+    (measurements/kernels.py): the light-time range where ``spec.light_time``.
     """
     x = np.asarray(states_si, dtype=float)
-    columns = []
-    for spec in specs:
-        a, b = x[spec.initiator], x[spec.transponder]
-        if spec.observable is Observable.RANGE_RATE:
-            columns.append(predict_range_rate(a, b).value)
-        elif spec.light_time:
-            columns.append(predict_range_light_time(a, b, frame_rate_rad_s=frame_rate_rad_s).value)
-        else:
-            columns.append(predict_range(a, b).value)
+    columns = [predict(spec, x, frame_rate_rad_s=frame_rate_rad_s).value for spec in specs]
     return np.stack(columns, axis=-1)
 
 

@@ -435,20 +435,9 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
     c = constants.SPEED_OF_LIGHT_M_S
     observables = []
     clocks = []
-    for i, link in enumerate(simulation.links):
+    for link in simulation.links:
         a = simulation.spacecraft_index(link.initiator)
         b = simulation.spacecraft_index(link.transponder)
-        if link.light_time:
-            raise ScenarioError(
-                [
-                    scenario.issue(
-                        f"links[{i}].light_time",
-                        "false for `liaison run` (the filter models the instantaneous range; "
-                        "light-time ranges serve `liaison linkbudget` and measurement studies)",
-                        "true",
-                    )
-                ]
-            )
         bodies = tuple(
             (primary_position_rot_nd(body, system.mass_ratio) * units.length_m, _BODY_RADII_M[body])
             for body in link.occultation_bodies
@@ -463,6 +452,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
                         initiator=a,
                         transponder=b,
                         observable=Observable.RANGE if is_range else Observable.RANGE_RATE,
+                        light_time=link.light_time and is_range,
                     ),
                     cadence_s=link.cadence_s,
                     sigma=_link_sigma(link, is_range),
