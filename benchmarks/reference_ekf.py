@@ -1,6 +1,12 @@
 """A straightforward per-run EKF, the baseline of the campaign benchmark: scipy's solve_ivp for
 each measurement interval (state + STM of both spacecraft, plain Python right-hand side) and
 numpy updates (liaison_cli.estimation.kalman.update). Never used by the package.
+
+It keeps its own, independent implementation of everything the campaign computes with numba:
+the CRTBP right-hand side here, and the measurement model of the numpy oracle
+liaison_cli/measurements/crosslink.py (instantaneous range and range-rate), not the numba
+kernels of liaison_cli/measurements/kernels.py. Being a reference is its point; it does not
+model the light-time range (a light-time campaign is not what the benchmark times).
 """
 
 from __future__ import annotations
@@ -79,8 +85,8 @@ def reference_ekf_run(setup: CampaignSetup, inp: CampaignInputs, run: int) -> np
             fn = predict_range if inp.kind[j] == 0 else predict_range_rate
             pred = fn(x[6 * a : 6 * a + 6], x[6 * b : 6 * b + 6])
             H = np.zeros((1, 12))
-            H[0, 6 * a : 6 * a + 6] = pred.partials_a
-            H[0, 6 * b : 6 * b + 6] = pred.partials_b
+            H[0, 6 * a : 6 * a + 6] = pred.partials_initiator
+            H[0, 6 * b : 6 * b + 6] = pred.partials_transponder
             step = update(
                 x, P, np.array([meas - pred.value]), H, np.array([[inp.sigma[k - 1, j] ** 2]])
             )

@@ -1,9 +1,16 @@
-"""Crosslink observables: two-way range and range-rate between two spacecraft, with analytic
-partials with respect to both states, batched over any leading axes.
+"""The numpy TEST ORACLE of the crosslink measurement model (measurements/kernels.py):
+instantaneous range and range-rate with analytic partials, and the light-time corrected
+two-way range solved in closed form with complex-step partials, batched over any leading axes.
 
-Legend: ``a`` and ``b`` are the two ends of the link (for a two-way link ``a`` transmits and
-receives, ``b`` transponds); states are ``(..., 6)`` ``[r (m), v (m/s)]`` in one frame at one
-epoch. ``u = (r_a - r_b) / rho`` is the line-of-sight unit vector.
+No module of the package uses it (tests/unit/measurements/test_kernels.py checks): the
+simulator, the filter, the Gramian and the CRLB all call the numba kernels. It is written
+independently of them (numpy broadcasting, a closed-form light time, complex-step
+derivatives) so that the tests and benchmarks/reference_ekf.py can compare against it.
+
+Legend: the *initiator* transmits and receives (it forms the two-way measurement), the
+*transponder* turns the signal around; states are ``(..., 6)`` ``[r (m), v (m/s)]`` in one
+frame at one epoch; ``i`` and ``t`` mark the two ends. ``u = (r_i - r_t) / rho`` is the
+line-of-sight unit vector.
 """
 
 from __future__ import annotations
@@ -23,61 +30,61 @@ class Prediction:
     ----------
     value : np.ndarray
         ``(...)`` range (m) or range-rate (m/s).
-    partials_a, partials_b : np.ndarray
-        ``(..., 6)`` derivative of ``value`` with respect to the state of end ``a`` / ``b``
-        (per m and per m/s).
+    partials_initiator, partials_transponder : np.ndarray
+        ``(..., 6)`` derivative of ``value`` with respect to the initiator's / transponder's
+        state (per m and per m/s).
     """
 
     value: np.ndarray
-    partials_a: np.ndarray
-    partials_b: np.ndarray
+    partials_initiator: np.ndarray
+    partials_transponder: np.ndarray
 
 
-def predict_range(state_a: np.ndarray, state_b: np.ndarray) -> Prediction:
-    """Return the instantaneous geometric range ``|r_a - r_b|`` (m) and its partials.
+def predict_range(state_initiator: np.ndarray, state_transponder: np.ndarray) -> Prediction:
+    """Return the instantaneous geometric range ``|r_i - r_t|`` (m) and its partials.
 
     Notes
     -----
     The paper's model (section "Measurement Model"): light time ignored, ``c >> v``.
-    ``d rho / d r_a = u``, ``d rho / d r_b = -u``, no velocity dependence.
+    ``d rho / d r_i = u``, ``d rho / d r_t = -u``, no velocity dependence.
     """
-    xa, xb = np.asarray(state_a, dtype=float), np.asarray(state_b, dtype=float)
-    d = xa[..., :3] - xb[..., :3]
+    xi, xt = np.asarray(state_initiator, dtype=float), np.asarray(state_transponder, dtype=float)
+    d = xi[..., :3] - xt[..., :3]
     rho = np.linalg.norm(d, axis=-1)
     u = d / rho[..., None]
     zeros = np.zeros_like(u)
     return Prediction(
         value=rho,
-        partials_a=np.concatenate([u, zeros], axis=-1),
-        partials_b=np.concatenate([-u, zeros], axis=-1),
+        partials_initiator=np.concatenate([u, zeros], axis=-1),
+        partials_transponder=np.concatenate([-u, zeros], axis=-1),
     )
 
 
-def predict_range_rate(state_a: np.ndarray, state_b: np.ndarray) -> Prediction:
+def predict_range_rate(state_initiator: np.ndarray, state_transponder: np.ndarray) -> Prediction:
     """Return the instantaneous range-rate ``(dr . dv) / rho`` (m/s) and its partials.
 
     Notes
     -----
-    Paper, section "Measurement Model". With ``d = r_a - r_b``, ``w = v_a - v_b``:
-    ``d rhodot / d r_a = (w - rhodot u) / rho``, ``d rhodot / d v_a = u``, and the negatives
-    for ``b``.
+    Paper, section "Measurement Model". With ``d = r_i - r_t``, ``w = v_i - v_t``:
+    ``d rhodot / d r_i = (w - rhodot u) / rho``, ``d rhodot / d v_i = u``, and the negatives
+    for the transponder.
     """
-    xa, xb = np.asarray(state_a, dtype=float), np.asarray(state_b, dtype=float)
-    d = xa[..., :3] - xb[..., :3]
-    w = xa[..., 3:] - xb[..., 3:]
+    xi, xt = np.asarray(state_initiator, dtype=float), np.asarray(state_transponder, dtype=float)
+    d = xi[..., :3] - xt[..., :3]
+    w = xi[..., 3:] - xt[..., 3:]
     rho = np.linalg.norm(d, axis=-1)
     u = d / rho[..., None]
     rho_dot = np.sum(u * w, axis=-1)
     d_dr = (w - rho_dot[..., None] * u) / rho[..., None]
     return Prediction(
         value=rho_dot,
-        partials_a=np.concatenate([d_dr, u], axis=-1),
-        partials_b=np.concatenate([-d_dr, -u], axis=-1),
+        partials_initiator=np.concatenate([d_dr, u], axis=-1),
+        partials_transponder=np.concatenate([-d_dr, -u], axis=-1),
     )
 
 
-def _two_way_light_time_range(xa, xb, frame_rate_rad_s):
-    """Two-way range c (tau_down + tau_up) / 2 for reception by ``a`` at the states' epoch.
+def _two_way_light_time_range(xi, xt, frame_rate_rad_s):
+    """Two-way range c (tau_down + tau_up) / 2, received by the initiator at the states' epoch.
 
     Written with operations that are analytic in their inputs (no abs, no conj), so it can be
     differentiated by the complex step.
@@ -98,22 +105,24 @@ def _two_way_light_time_range(xa, xb, frame_rate_rad_s):
         k = c**2 - np.sum(v * v, axis=-1)
         return (dv + np.sqrt(dv**2 + k * dd)) / k
 
-    ra, rb = xa[..., :3], xb[..., :3]
-    va, vb = inertial_velocity(xa), inertial_velocity(xb)
-    tau_down = leg(ra - rb, vb)  # b transmitted at t - tau_down from r_b - tau_down v_b
-    rb_t = rb - tau_down[..., None] * vb
-    tau_up = leg(rb_t - ra + tau_down[..., None] * va, va)  # a transmitted tau_up earlier
+    ri, rt = xi[..., :3], xt[..., :3]
+    vi, vt = inertial_velocity(xi), inertial_velocity(xt)
+    # the transponder transmitted at t - tau_down from r_t - tau_down v_t
+    tau_down = leg(ri - rt, vt)
+    rt_turn = rt - tau_down[..., None] * vt
+    # the initiator transmitted tau_up earlier still
+    tau_up = leg(rt_turn - ri + tau_down[..., None] * vi, vi)
     return 0.5 * c * (tau_down + tau_up)
 
 
 def predict_range_light_time(
-    state_a: np.ndarray, state_b: np.ndarray, *, frame_rate_rad_s: float = 0.0
+    state_initiator: np.ndarray, state_transponder: np.ndarray, *, frame_rate_rad_s: float = 0.0
 ) -> Prediction:
-    """Return the light-time corrected two-way range (m), received by ``a``, and its partials.
+    """Return the light-time corrected two-way range (m) received by the initiator, with partials.
 
     Parameters
     ----------
-    state_a, state_b
+    state_initiator, state_transponder
         ``(..., 6)`` states at the reception epoch, m and m/s.
     frame_rate_rad_s
         Rotation rate of the states' frame about +z, rad/s (0 for an inertial frame; the
@@ -123,14 +132,16 @@ def predict_range_light_time(
     Notes
     -----
     Each leg solves ``|d + tau v| = c tau`` in closed form under linear motion of the far end
-    over the light time (the acceleration term, ``a tau^2 / 2``, is below 5 cm for the paper's
-    orbits: 1 m/s^2 at LPF's periselene, tau < 0.3 s). Partials by the complex step
-    (Martins, Sturdza & Alonso 2003), exact to rounding.
+    over the light time (the acceleration term, ``a tau^2 / 2``, reaches 8 cm of range for the
+    paper's orbits: 1 m/s^2 at LPF's periselene over a round trip below 0.6 s). Partials by
+    the complex step (Martins, Sturdza & Alonso 2003), exact to rounding.
     """
-    xa, xb = np.asarray(state_a, dtype=float), np.asarray(state_b, dtype=float)
-    value = _two_way_light_time_range(xa, xb, frame_rate_rad_s)
-    h = 1e-30 * max(1.0, float(np.max(np.abs(np.concatenate([xa, xb], axis=-1)))))
+    xi, xt = np.asarray(state_initiator, dtype=float), np.asarray(state_transponder, dtype=float)
+    value = _two_way_light_time_range(xi, xt, frame_rate_rad_s)
+    h = 1e-30 * max(1.0, float(np.max(np.abs(np.concatenate([xi, xt], axis=-1)))))
     eye = np.eye(6) * (1j * h)
-    pa = _two_way_light_time_range(xa[..., None, :] + eye, xb[..., None, :], frame_rate_rad_s)
-    pb = _two_way_light_time_range(xa[..., None, :], xb[..., None, :] + eye, frame_rate_rad_s)
-    return Prediction(value=value, partials_a=pa.imag / h, partials_b=pb.imag / h)
+    p_i = _two_way_light_time_range(xi[..., None, :] + eye, xt[..., None, :], frame_rate_rad_s)
+    p_t = _two_way_light_time_range(xi[..., None, :], xt[..., None, :] + eye, frame_rate_rad_s)
+    return Prediction(
+        value=value, partials_initiator=p_i.imag / h, partials_transponder=p_t.imag / h
+    )

@@ -133,10 +133,12 @@ def light_time_range(x_i, x_t, frame_rate_rad_s, d):
     -----
     Light travels straight in the inertial frame aligned with the states' frame at ``t``; the
     ends move along straight lines there with their inertial velocities ``V = v + omega x r``
-    over the light time (the acceleration term ``a tau^2 / 2`` is below 5 cm for the paper's
-    orbits: about 1 m/s^2 at LPF's periselene, ``tau < 0.3 s``). With ``tau_d`` the downlink
-    (transponder at ``t - tau_d`` to initiator at ``t``) and ``tau_u`` the uplink (initiator at
-    ``t - tau_d - tau_u`` to transponder at ``t - tau_d``)::
+    over the light time. The acceleration term ``a tau^2 / 2`` this leaves out reaches 8 cm of
+    range for the paper's orbits (about 1 m/s^2 at LPF's periselene over a round trip below
+    0.6 s; tests/unit/measurements/test_kernels.py measures 7.6 cm against the light-time
+    equation solved along the CRTBP truth), against a PN sigma of 2.98 m. With ``tau_d`` the
+    downlink (transponder at ``t - tau_d`` to initiator at ``t``) and ``tau_u`` the uplink
+    (initiator at ``t - tau_d - tau_u`` to transponder at ``t - tau_d``)::
 
         |r_i - r_t + tau_d V_t| = c tau_d
         |r_t - tau_d V_t - r_i + (tau_d + tau_u) V_i| = c tau_u

@@ -103,7 +103,7 @@ def _dense_reference(earth_moon, inp, run):
             a, b = x[6:12], x[:6]  # initiator LPF, transponder LUMIO
             pred = (predict_range if j == 0 else predict_range_rate)(a, b)
             H = np.zeros((1, n))
-            H[0, 6:12], H[0, :6] = pred.partials_a, pred.partials_b
+            H[0, 6:12], H[0, :6] = pred.partials_initiator, pred.partials_transponder
             N = np.zeros((1, q))
             for e in range(inp.obs_est.shape[1]):
                 if inp.obs_est[j, e] >= 0:
