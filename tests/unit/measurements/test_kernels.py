@@ -125,28 +125,32 @@ def test_light_time_range_along_the_paper_orbits_matches_the_true_light_time(
     assert np.abs(kernel - np.array(truth)).max() < 0.1
 
 
-def test_light_time_correction_at_the_paper_geometry_is_tens_of_metres(earth_moon, paper_states):
-    """The correction the docs quote: the light-time range minus the instantaneous one over
-    the paper's first two days is metres to tens of metres, far above PN ranging's 2.98 m
-    sigma at its largest (docs/design/measurements.md gives the measured numbers)."""
+def test_light_time_correction_at_the_paper_geometry_is_minus_rhodot_rho_over_c(
+    earth_moon, paper_states
+):
+    """To first order in v / c the two-way correction (reception time tag) is ``-rhodot rho /
+    c``; the rest is second order, ``rho (|V_i| + |V_t|)^2 / c^2`` (a few mm). Over the
+    paper's first two days it reaches hundreds of metres, far above PN ranging's 2.98 m
+    (docs/design/measurements.md gives the 14-day numbers)."""
     units = earth_moon.units
     t = np.arange(0.0, 2 * 86400.0 + 1, 600.0)
     states = propagate(earth_moon, units.state_to_si(paper_states), t).states
-    specs = [
-        ObservableSpec(initiator=1, transponder=0, observable=Observable.RANGE, light_time=lt)
+    rate = 1.0 / units.time_s
+    spec = {
+        lt: ObservableSpec(initiator=1, transponder=0, observable=Observable.RANGE, light_time=lt)
         for lt in (False, True)
-    ]
-    geometric, corrected = (
-        predict(s, states, frame_rate_rad_s=1.0 / units.time_s).value for s in specs
-    )
-    difference = corrected - geometric
-    # first order: (rho / c) times the line-of-sight inertial velocities, bounded by
-    # rho (|V_i| + |V_t|) / c with the frame's omega x r (about 1 km/s at LUMIO) included
-    omega = np.array([0.0, 0.0, 1.0 / units.time_s])
-    v_inertial = states[..., 3:] + np.cross(omega, states[..., :3])
-    bound = geometric * np.linalg.norm(v_inertial, axis=-1).sum(axis=0) / C
-    assert np.all(np.abs(difference) <= 1.01 * bound)
-    assert np.abs(difference).max() > 3 * 2.98
+    }
+    geometric = predict(spec[False], states).value
+    corrected = predict(spec[True], states, frame_rate_rad_s=rate).value
+    rho_dot = predict(
+        ObservableSpec(initiator=1, transponder=0, observable=Observable.RANGE_RATE), states
+    ).value
+    omega = np.array([0.0, 0.0, rate])
+    speed = np.linalg.norm(states[..., 3:] + np.cross(omega, states[..., :3]), axis=-1)
+    second_order = geometric * speed.sum(axis=0) ** 2 / C**2
+    first_order = -rho_dot * geometric / C
+    assert np.all(np.abs(corrected - first_order - geometric) <= second_order)
+    assert np.abs(corrected - geometric).max() > 100 * 2.98
 
 
 def test_distance_is_the_instantaneous_range():
