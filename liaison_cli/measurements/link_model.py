@@ -6,8 +6,8 @@ measurement simulation and the filter ask for sigmas; `evaluate_link` gives the 
 at some distances (both legs' budgets, every method's sigma) for ``liaison linkbudget``.
 
 Legend: the *initiator* transmits the uplink and receives the downlink, so the two-way
-measurement is formed there (end ``a`` of crosslink.py); the *transponder* turns the uplink
-around as the downlink (end ``b``).
+measurement is formed there; the *transponder* turns the uplink around as the downlink
+(measurements/observables.py, docs/design/measurements.md).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from liaison_cli.errors import InputError
 from liaison_cli.frames import Primary
 from liaison_cli.measurements.link_budget import LegBudget, LinkLeg, evaluate_leg, require_positive
+from liaison_cli.measurements.observables import Observable
 from liaison_cli.measurements.radiometric import (
     CHIPS_PER_RANGE_CLOCK_CYCLE,
     DopplerTracking,
@@ -30,8 +31,9 @@ from liaison_cli.measurements.radiometric import (
 )
 from liaison_cli.measurements.schedule import in_windows, measurement_epochs
 
-#: The observables a two-way crosslink can produce (range in m, range-rate in m/s).
-OBSERVABLES = ("range", "range_rate")
+#: The scenario file's spellings of the observables a two-way crosslink can produce (range in
+#: m, range-rate in m/s): the values of :class:`Observable`.
+OBSERVABLES = tuple(o.value for o in Observable)
 
 
 class RangingMethod(enum.Enum):
@@ -74,12 +76,12 @@ class Crosslink:
         Time-derived ranging model (kept likewise).
     doppler : DopplerTracking
         Two-way Doppler range-rate model.
-    measurements : tuple of str
-        Observables produced: a subset of `OBSERVABLES`, without repeats, in scenario order.
+    measurements : tuple of Observable
+        Observables produced, without repeats, in scenario order.
     cadence_s : float
         Time between measurements, s.
     light_time : bool
-        Range with light-time correction (crosslink.predict_range_light_time); range only.
+        Range with light-time correction (measurements.kernels.light_time_range); range only.
     noise_distance : NoiseDistance
         Where derived sigmas are evaluated (`noise_distance_m`).
     given_sigma_range_m, given_sigma_range_rate_m_s : float or None
@@ -108,7 +110,7 @@ class Crosslink:
     pn_ranging: PnRanging
     time_derived_ranging: TimeDerivedRanging
     doppler: DopplerTracking
-    measurements: tuple[str, ...] = ("range",)
+    measurements: tuple[Observable, ...] = (Observable.RANGE,)
     cadence_s: float = 60.0
     light_time: bool = False
     noise_distance: NoiseDistance = NoiseDistance.WORST_CASE
@@ -128,14 +130,14 @@ class Crosslink:
     def __post_init__(self) -> None:
         if self.initiator == self.transponder:
             raise InputError(f"a crosslink needs two ends; got {self.initiator!r} twice.")
-        if not self.measurements or any(m not in OBSERVABLES for m in self.measurements):
+        if not self.measurements or any(not isinstance(m, Observable) for m in self.measurements):
             raise InputError(
-                f"measurements must be a non-empty subset of {OBSERVABLES}; "
+                f"measurements must be a non-empty tuple of Observable ({', '.join(OBSERVABLES)}); "
                 f"got {self.measurements!r}."
             )
         if len(set(self.measurements)) != len(self.measurements):
             raise InputError(f"measurements repeat an observable: {self.measurements!r}.")
-        if self.light_time and "range" not in self.measurements:
+        if self.light_time and Observable.RANGE not in self.measurements:
             raise InputError("light_time applies to range; this link measures no range.")
         require_positive("cadence_s", self.cadence_s, "s")
         for name, unit in (("given_sigma_range_m", "m"), ("given_sigma_range_rate_m_s", "m/s")):
@@ -148,10 +150,10 @@ class Crosslink:
             raise InputError("give both legs' budgets (uplink and downlink) or neither")
         if self.uplink is None:
             given = {
-                "range": self.given_sigma_range_m,
-                "range_rate": self.given_sigma_range_rate_m_s,
+                Observable.RANGE: self.given_sigma_range_m,
+                Observable.RANGE_RATE: self.given_sigma_range_rate_m_s,
             }
-            missing = [m for m in self.measurements if given[m] is None]
+            missing = [m.value for m in self.measurements if given[m] is None]
             if missing:
                 raise InputError(
                     f"link {self.name!r} has no budget (uplink, downlink), so every observable it "

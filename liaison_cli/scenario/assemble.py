@@ -380,7 +380,7 @@ def _link_record(link: Crosslink) -> dict[str, Any]:
         "name": link.name,
         "initiator": link.initiator,
         "transponder": link.transponder,
-        "measurements": list(link.measurements),
+        "measurements": [observable.value for observable in link.measurements],
         "ranging_method": link.ranging_method.value,
         "cadence_s": link.cadence_s,
         "light_time": link.light_time,
@@ -444,14 +444,14 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         )
         first = len(observables)
         for measured in link.measurements:
-            is_range = measured == "range"
+            is_range = measured is Observable.RANGE
             observables.append(
                 CampaignObservable(
-                    name=f"{link.name}.{measured}",
+                    name=f"{link.name}.{measured.value}",
                     spec=ObservableSpec(
                         initiator=a,
                         transponder=b,
-                        observable=Observable.RANGE if is_range else Observable.RANGE_RATE,
+                        observable=measured,
                         light_time=link.light_time and is_range,
                     ),
                     cadence_s=link.cadence_s,

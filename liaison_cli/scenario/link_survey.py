@@ -22,6 +22,7 @@ from liaison_cli.measurements.link_model import (
     chip_rate_hz,
     evaluate_link,
 )
+from liaison_cli.measurements.observables import Observable
 from liaison_cli.measurements.visibility import (
     LinkGeometry,
     blocked_intervals_s,
@@ -154,7 +155,7 @@ def _link_record(survey: LinkSurvey) -> dict[str, Any]:
         "name": link.name,
         "initiator": link.initiator,
         "transponder": link.transponder,
-        "measurements": list(link.measurements),
+        "measurements": [observable.value for observable in link.measurements],
         "ranging_method": link.ranging_method.value,
         "noise_distance": link.noise_distance.value,
         "distance_m": survey.distance_m,
@@ -167,9 +168,11 @@ def _link_record(survey: LinkSurvey) -> dict[str, Any]:
         "time_derived_range_sigma_m": float(at.time_derived_range_sigma_m),
         "range_rate_sigma_m_s": float(at.range_rate_sigma_m_s),
         "chip_rate_bias_m": at.chip_rate_bias_m,
-        "sigma_range_m": float(at.sigma_range_m) if "range" in link.measurements else None,
+        "sigma_range_m": (
+            float(at.sigma_range_m) if Observable.RANGE in link.measurements else None
+        ),
         "sigma_range_rate_m_s": (
-            float(at.sigma_range_rate_m_s) if "range_rate" in link.measurements else None
+            float(at.sigma_range_rate_m_s) if Observable.RANGE_RATE in link.measurements else None
         ),
         "sigma_range_given": link.given_sigma_range_m is not None,
         "given_sigma_range_m": link.given_sigma_range_m,

@@ -14,6 +14,7 @@ from typing import Any
 from liaison_cli.frames import Primary
 from liaison_cli.measurements import link_budget, radiometric
 from liaison_cli.measurements.link_model import OBSERVABLES, NoiseDistance, RangingMethod
+from liaison_cli.measurements.observables import Observable
 from liaison_cli.measurements.radiometric import LegCombination
 from liaison_cli.scenario.checks import (
     MAX_CLOCK_DRIFT,
@@ -214,14 +215,14 @@ def _read_link(
         for leg in ("uplink", "downlink")
     )
     measurements = _read_measurements(r, m, path)
-    measures_range = measurements is not None and "range" in measurements
+    measures_range = measurements is not None and Observable.RANGE in measurements
     sigma = _read_sigma(r, m.get("sigma", MISSING), join_path(path, "sigma"), measurements)
     # A link whose every observable has a given sigma needs no budget: its legs, ranging and
     # doppler blocks are then optional (it always closes). Otherwise the sigmas are derived.
     all_given = (
         measurements is not None
         and sigma is not None
-        and all(sigma[1 if o == "range" else 2] is not None for o in measurements)
+        and all(sigma[1 if o is Observable.RANGE else 2] is not None for o in measurements)
     )
     if not all_given:
         for leg in ("uplink", "downlink"):
@@ -391,9 +392,9 @@ def _read_ranging(r: Reader, value: Any, path: str) -> RangingSettings | None:
     )
 
 
-def _read_measurements(r: Reader, m: dict, path: str) -> tuple[str, ...] | None:
+def _read_measurements(r: Reader, m: dict, path: str) -> tuple[Observable, ...] | None:
     if "measurements" not in m:
-        return ("range",)
+        return (Observable.RANGE,)
     value, where = m["measurements"], join_path(path, "measurements")
     if not isinstance(value, list) or not value:
         r.add(where, f"a non-empty list of {listing(OBSERVABLES)}, e.g. [range]", describe(value))
@@ -403,11 +404,11 @@ def _read_measurements(r: Reader, m: dict, path: str) -> tuple[str, ...] | None:
         if item is not None and item in items[:i]:
             r.add(join_path(where, i), "each observable once", repr(item))
             items[i] = None
-    return None if None in items else tuple(items)
+    return None if None in items else tuple(Observable(item) for item in items)
 
 
 def _read_sigma(
-    r: Reader, value: Any, path: str, measurements: tuple[str, ...] | None
+    r: Reader, value: Any, path: str, measurements: tuple[Observable, ...] | None
 ) -> tuple[NoiseDistance, float | None, float | None] | None:
     if value is MISSING:
         return NoiseDistance.WORST_CASE, None, None
@@ -447,7 +448,7 @@ def _read_sigma(
 
 
 def _read_bias(
-    r: Reader, value: Any, path: str, measurements: tuple[str, ...] | None
+    r: Reader, value: Any, path: str, measurements: tuple[Observable, ...] | None
 ) -> tuple[float, float] | None:
     if value is MISSING:
         return 0.0, 0.0
@@ -514,13 +515,14 @@ def _read_clock(r: Reader, value: Any, path: str) -> tuple[float | None, float |
 
 
 def _check_observable_keys(
-    r: Reader, m: dict, path: str, measurements: tuple[str, ...] | None
+    r: Reader, m: dict, path: str, measurements: tuple[Observable, ...] | None
 ) -> None:
     """A sigma or bias for an observable the link does not measure is a mistake."""
     if measurements is None:
         return
-    for key, observable in (("range_m", "range"), ("range_rate_m_s", "range_rate")):
-        if key in m and observable not in measurements:
+    for key, kind in (("range_m", Observable.RANGE), ("range_rate_m_s", Observable.RANGE_RATE)):
+        observable = kind.value
+        if key in m and kind not in measurements:
             expected = f"no '{key}': the link measures no {observable}"
             hint = f"add {observable} to measurements, or drop {key}"
             r.add(join_path(path, key), expected, describe(m[key]), hint)

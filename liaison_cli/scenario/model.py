@@ -17,6 +17,7 @@ from typing import Any, ClassVar, Literal
 from liaison_cli.errors import Issue
 from liaison_cli.frames import KeplerianElements, Primary
 from liaison_cli.measurements.link_model import NoiseDistance, RangingMethod
+from liaison_cli.measurements.observables import Observable
 from liaison_cli.measurements.radiometric import LegCombination
 
 
@@ -289,7 +290,7 @@ class LinkSettings:
         Range error models.
     doppler : DopplerSettings
         Range-rate error model.
-    measurements : tuple of {"range", "range_rate"}
+    measurements : tuple of Observable
         Observables the link produces, in file order, without repeats.
     cadence_s : float
         Time between measurements, s (60 s by default; the paper states none).
@@ -324,7 +325,7 @@ class LinkSettings:
     downlink: LegSettings | None
     ranging: RangingSettings
     doppler: DopplerSettings
-    measurements: tuple[str, ...]
+    measurements: tuple[Observable, ...]
     cadence_s: float
     light_time: bool
     noise_distance: NoiseDistance

@@ -14,6 +14,9 @@ from liaison_cli.measurements.link_model import (
     RangingMethod,
     evaluate_link,
 )
+from liaison_cli.measurements.observables import Observable
+
+RANGE, RANGE_RATE = Observable.RANGE, Observable.RANGE_RATE
 
 PAPER_LINK = Crosslink(
     name="LUMIO-LPF",
@@ -83,9 +86,10 @@ def test_measurement_epochs_follow_cadence_and_windows():
     ("changes", "match"),
     [
         ({"transponder": "LPF"}, "two ends"),
-        ({"measurements": ("range", "doppler")}, "subset"),
-        ({"measurements": ("range", "range")}, "repeat"),
-        ({"measurements": ("range_rate",), "light_time": True}, "light_time"),
+        ({"measurements": (RANGE, "doppler")}, "Observable"),
+        ({"measurements": ("range",)}, "Observable"),
+        ({"measurements": (RANGE, RANGE)}, "repeat"),
+        ({"measurements": (RANGE_RATE,), "light_time": True}, "light_time"),
         ({"cadence_s": 0.0}, "cadence_s"),
         ({"given_sigma_range_m": -1.0}, "given_sigma_range_m"),
         ({"tracking_windows_s": ((10.0, 5.0),)}, "stop > start"),

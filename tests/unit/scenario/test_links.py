@@ -11,6 +11,7 @@ from liaison_cli.errors import ScenarioError
 from liaison_cli.frames import Primary
 from liaison_cli.measurements import link_budget, radiometric
 from liaison_cli.measurements.link_model import NoiseDistance, RangingMethod
+from liaison_cli.measurements.observables import Observable
 from liaison_cli.measurements.radiometric import LegCombination
 from liaison_cli.scenario import assemble, load_default_scenario, load_scenario, load_scenario_text
 
@@ -83,7 +84,7 @@ def test_baseline_link_is_table_radioparam_in_si():
     assert link.ranging.method is RangingMethod.PN
     assert link.ranging.pn.combination is LegCombination.RSS
     assert link.ranging.time_derived.combination is LegCombination.RMS
-    assert link.measurements == ("range",) and link.cadence_s == 60.0
+    assert link.measurements == (Observable.RANGE,) and link.cadence_s == 60.0
     assert link.noise_distance is NoiseDistance.WORST_CASE and link.light_time is False
     assert (link.sigma_range_m, link.sigma_range_rate_m_s) == (None, None)
     assert (link.bias_range_m, link.bias_range_rate_m_s) == (0.0, 0.0)
@@ -108,7 +109,7 @@ def test_time_derived_and_range_rate_scenarios():
     assert td.ranging_method is RangingMethod.TIME_DERIVED
     assert td.sigma_range_m(PAPER_DISTANCE_M) == pytest.approx(102.44, abs=0.005)
     (rr,) = assemble(load_scenario(PAPER / "range_rate.yaml")).links
-    assert rr.measurements == ("range_rate",)
+    assert rr.measurements == (Observable.RANGE_RATE,)
     assert rr.sigma_range_rate_m_s(PAPER_DISTANCE_M) * 1e3 == pytest.approx(0.97, abs=0.005)
 
 
@@ -183,7 +184,7 @@ def test_other_link_options():
         name="isl",
     )
     (link,) = load_scenario_text(text).links
-    assert link.name == "isl" and link.measurements == ("range_rate", "range")
+    assert link.name == "isl" and link.measurements == (Observable.RANGE_RATE, Observable.RANGE)
     assert (link.cadence_s, link.light_time) == (10.0, True)
     assert (link.bias_range_m, link.bias_range_rate_m_s) == (10.0, -1e-4)
     assert link.tracking_windows_s == ((0.0, 3600.0), (7200.0, 86400.0))
