@@ -55,19 +55,20 @@ def in_windows(t_s: np.ndarray, windows_s: Sequence[tuple[float, float]]) -> np.
 
 
 def line_of_sight_clear(
-    r_a_m: np.ndarray, r_b_m: np.ndarray, centre_m: np.ndarray, radius_m: float
+    r_initiator_m: np.ndarray, r_transponder_m: np.ndarray, centre_m: np.ndarray, radius_m: float
 ) -> np.ndarray:
-    """Return True where the segment from ``r_a`` to ``r_b`` (``(..., 3)``, m) misses a sphere.
+    """Return True where the line of sight from the initiator to the transponder misses a
+    sphere; positions ``(..., 3)``, m.
 
-    The closest point of the segment to the centre is at ``s = clip(-(a - c).d / |d|^2, 0, 1)``
-    with ``d = b - a``; the link is blocked when that point is inside the sphere.
+    The closest point of the segment to the centre is at ``s = clip(-(r_i - c).d / |d|^2, 0, 1)``
+    with ``d = r_t - r_i``; the link is blocked when that point is inside the sphere.
     """
-    a = np.asarray(r_a_m, dtype=float)
-    b = np.asarray(r_b_m, dtype=float)
+    r_i = np.asarray(r_initiator_m, dtype=float)
+    r_t = np.asarray(r_transponder_m, dtype=float)
     c = np.asarray(centre_m, dtype=float)
-    d = b - a
-    s = np.clip(-np.sum((a - c) * d, axis=-1) / np.sum(d * d, axis=-1), 0.0, 1.0)
-    closest = a + s[..., None] * d
+    d = r_t - r_i
+    s = np.clip(-np.sum((r_i - c) * d, axis=-1) / np.sum(d * d, axis=-1), 0.0, 1.0)
+    closest = r_i + s[..., None] * d
     return np.linalg.norm(closest - c, axis=-1) > radius_m
 
 

@@ -60,19 +60,24 @@ def primary_spheres(
     )
 
 
-def inter_satellite_distance_m(r_a_m: np.ndarray, r_b_m: np.ndarray) -> np.ndarray:
-    """Return ``|r_a - r_b|``, m, for positions ``(..., 3)`` in m."""
-    return np.linalg.norm(np.asarray(r_a_m, dtype=float) - np.asarray(r_b_m, dtype=float), axis=-1)
+def inter_satellite_distance_m(
+    r_initiator_m: np.ndarray, r_transponder_m: np.ndarray
+) -> np.ndarray:
+    """Return ``|r_initiator - r_transponder|``, m, for positions ``(..., 3)`` in m."""
+    return np.linalg.norm(
+        np.asarray(r_initiator_m, dtype=float) - np.asarray(r_transponder_m, dtype=float), axis=-1
+    )
 
 
 def line_of_sight_clearance_m(
-    r_a_m: np.ndarray, r_b_m: np.ndarray, centre_m: np.ndarray, radius_m: float
+    r_initiator_m: np.ndarray, r_transponder_m: np.ndarray, centre_m: np.ndarray, radius_m: float
 ) -> np.ndarray:
-    """Return how far the segment from ``r_a`` to ``r_b`` passes outside a sphere, m.
+    """Return how far the line of sight from the initiator to the transponder passes outside
+    a sphere, m.
 
     Parameters
     ----------
-    r_a_m, r_b_m : np.ndarray
+    r_initiator_m, r_transponder_m : np.ndarray
         ``(..., 3)`` end positions, m.
     centre_m : np.ndarray
         ``(3,)`` or ``(..., 3)`` sphere centre, m.
@@ -84,15 +89,15 @@ def line_of_sight_clearance_m(
     np.ndarray, shape ``(...)``
         ``|closest point of the segment - centre| - radius``, m: positive when the line of
         sight is clear, zero or negative when the sphere blocks it (the same rule as
-        schedule.line_of_sight_clear). The closest point is at ``s = clip(-(a - c).d / |d|^2,
-        0, 1)`` along ``d = b - a``.
+        schedule.line_of_sight_clear). The closest point is at ``s = clip(-(r_i - c).d /
+        |d|^2, 0, 1)`` along ``d = r_t - r_i``.
     """
-    a = np.asarray(r_a_m, dtype=float)
-    b = np.asarray(r_b_m, dtype=float)
+    r_i = np.asarray(r_initiator_m, dtype=float)
+    r_t = np.asarray(r_transponder_m, dtype=float)
     c = np.asarray(centre_m, dtype=float)
-    d = b - a
-    s = np.clip(-np.sum((a - c) * d, axis=-1) / np.sum(d * d, axis=-1), 0.0, 1.0)
-    closest = a + s[..., None] * d
+    d = r_t - r_i
+    s = np.clip(-np.sum((r_i - c) * d, axis=-1) / np.sum(d * d, axis=-1), 0.0, 1.0)
+    closest = r_i + s[..., None] * d
     return np.linalg.norm(closest - c, axis=-1) - radius_m
 
 
@@ -111,7 +116,10 @@ class Occultation:
 
 
 def occultations(
-    t_s: np.ndarray, r_a_m: np.ndarray, r_b_m: np.ndarray, spheres: Sequence[Sphere]
+    t_s: np.ndarray,
+    r_initiator_m: np.ndarray,
+    r_transponder_m: np.ndarray,
+    spheres: Sequence[Sphere],
 ) -> tuple[Occultation, ...]:
     """Return the intervals when any of ``spheres`` blocks the line of sight, by start time.
 
@@ -119,7 +127,7 @@ def occultations(
     ----------
     t_s : np.ndarray
         ``(n_times,)`` increasing sample times, s.
-    r_a_m, r_b_m : np.ndarray
+    r_initiator_m, r_transponder_m : np.ndarray
         ``(n_times, 3)`` positions of the two ends, m.
     spheres : sequence of Sphere
         The blocking bodies (centres in the frame of the positions).
@@ -136,7 +144,9 @@ def occultations(
         raise InputError(f"t_s must be 1-D and increasing, got shape {t.shape}")
     found: list[Occultation] = []
     for sphere in spheres:
-        clearance = line_of_sight_clearance_m(r_a_m, r_b_m, sphere.centre_m, sphere.radius_m)
+        clearance = line_of_sight_clearance_m(
+            r_initiator_m, r_transponder_m, sphere.centre_m, sphere.radius_m
+        )
         if clearance.shape != t.shape:
             raise InputError(f"positions must be (n_times, 3) with n_times = {t.size}")
         blocked = np.concatenate([[False], clearance <= 0.0, [False]])
@@ -236,15 +246,19 @@ class LinkGeometry:
 
 
 def link_geometry(
-    t_s: np.ndarray, r_a_m: np.ndarray, r_b_m: np.ndarray, spheres: Sequence[Sphere] = ()
+    t_s: np.ndarray,
+    r_initiator_m: np.ndarray,
+    r_transponder_m: np.ndarray,
+    spheres: Sequence[Sphere] = (),
 ) -> LinkGeometry:
     """Return the distance range and occultation gaps of a link whose ends move along
-    ``r_a_m`` and ``r_b_m`` (``(n_times, 3)``, m) at the times ``t_s`` (``(n_times,)``, s)."""
+    ``r_initiator_m`` and ``r_transponder_m`` (``(n_times, 3)``, m) at the times ``t_s``
+    (``(n_times,)``, s)."""
     t = np.asarray(t_s, dtype=float)
-    distance = inter_satellite_distance_m(r_a_m, r_b_m)
+    distance = inter_satellite_distance_m(r_initiator_m, r_transponder_m)
     return LinkGeometry(
         t_s=t,
         distance_m=distance,
         distance_range=distance_range(t, distance),
-        occultations=occultations(t, r_a_m, r_b_m, spheres),
+        occultations=occultations(t, r_initiator_m, r_transponder_m, spheres),
     )
