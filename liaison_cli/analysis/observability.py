@@ -260,9 +260,9 @@ def linearise_along_truth(
     for j, spec in enumerate(specs):
         # the one measurement model (measurements/kernels.py), as the filter linearises it
         p = predict(spec, states[:, 1:], frame_rate_rad_s=frame_rate_rad_s)
-        i, t = 6 * spec.initiator, 6 * spec.transponder
-        partials[:, j, i : i + 6] += p.partials_initiator
-        partials[:, j, t : t + 6] += p.partials_transponder
+        o_i, o_t = 6 * spec.initiator, 6 * spec.transponder  # their state blocks
+        partials[:, j, o_i : o_i + 6] += p.partials_initiator
+        partials[:, j, o_t : o_t + 6] += p.partials_transponder
     return ObservationArc(
         spacecraft=tuple(spacecraft),
         observable_names=tuple(observable_names),
