@@ -7,10 +7,10 @@ over 14 days is 1.2 billion epochs, which used to end in a ``MemoryError`` after
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
+from liaison_cli.campaign.grid import common_step, grid_epoch_count
 from liaison_cli.campaign.monte_carlo import CampaignSetup
 
 #: Most filter epochs of one campaign: 38 years at a 60 s cadence, 231 days at 1 s. Beyond it
@@ -28,7 +28,8 @@ class CampaignSize:
     Attributes
     ----------
     n_epochs : int
-        Filter epochs ``K`` (multiples of the shortest cadence within the arc).
+        Filter epochs ``K``: multiples of the grid step within the arc (the common step of
+        the cadences, campaign/grid.py; the shortest cadence when it divides the others).
     n_runs : int
         Monte Carlo runs.
     n_states : int
@@ -41,6 +42,8 @@ class CampaignSize:
         0.8 GB and measured at 0.9 GB.
     integration_steps : int
         Fixed steps of the filter's propagations over all runs and spacecraft.
+    grid_step_s : float
+        The grid step, s (campaign/grid.py).
     """
 
     n_epochs: int
@@ -48,20 +51,29 @@ class CampaignSize:
     n_states: int
     memory_bytes: int
     integration_steps: int
+    grid_step_s: float
 
 
 def epoch_count(setup: CampaignSetup) -> int:
-    """Return the number of filter epochs, without building the grid (which may not fit)."""
-    cadence = min(o.cadence_s for o in setup.observables)
-    ratio = setup.duration_s / cadence + 1e-9
-    return math.floor(ratio) if math.isfinite(ratio) else 2**63  # "more than any limit"
+    """Return the number of filter epochs, without building the grid (which may not fit):
+    the multiples of the common step of the observables' cadences within the arc
+    (campaign/grid.py; the shortest cadence when it divides the others).
+
+    Raises
+    ------
+    NoCommonStepError
+        When the cadences have no common step.
+    """
+    step = common_step(tuple(o.cadence_s for o in setup.observables))
+    return grid_epoch_count(setup.duration_s, step.step_s)
 
 
 def campaign_size(setup: CampaignSetup, n_runs: int | None = None) -> CampaignSize:
     """Return the estimated size of ``setup``'s campaign with ``n_runs`` runs (default: its
     own)."""
     runs = setup.monte_carlo.n_runs if n_runs is None else int(n_runs)
-    k = epoch_count(setup)
+    step_s = common_step(tuple(o.cadence_s for o in setup.observables)).step_s
+    k = grid_epoch_count(setup.duration_s, step_s)
     n_sc = len(setup.spacecraft)
     m = len(setup.observables)
     n = 6 * n_sc + m + 2 * len(setup.clocks)
@@ -77,6 +89,7 @@ def campaign_size(setup: CampaignSetup, n_runs: int | None = None) -> CampaignSi
         n_states=n,
         memory_bytes=int(8 * words + BASE_MEMORY_BYTES),
         integration_steps=int(k * setup.filter.substeps * runs * n_sc),
+        grid_step_s=float(step_s),
     )
 
 

@@ -27,6 +27,7 @@ from liaison_cli.analysis.crlb import (
     posterior_crlb,
 )
 from liaison_cli.analysis.observability import ObservationArc, linearise_along_truth
+from liaison_cli.campaign.grid import MeasurementGrid, build_grid
 from liaison_cli.campaign.regions import describe_regions, region_warnings
 from liaison_cli.campaign.result import (
     STATUS_OK,
@@ -41,7 +42,7 @@ from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError, NoMeasurementError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.measurements.crosslink import predict_range
-from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear, measurement_epochs
+from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear
 from liaison_cli.measurements.simulate import Observable, ObservableSpec, true_observables
 
 _AXES = ("x", "y", "z", "vx", "vy", "vz")
@@ -273,17 +274,24 @@ def _term_tables(
     return idx, coef
 
 
-def measurement_grid(setup: CampaignSetup) -> np.ndarray:
-    """Return the filter's epochs ``(K,)``: every multiple of the shortest cadence, s."""
-    cadence = min(o.cadence_s for o in setup.observables)
-    return measurement_epochs(setup.duration_s, cadence)
+def measurement_grid(setup: CampaignSetup) -> MeasurementGrid:
+    """Return the filter's grid: every multiple of the common step of the observables'
+    cadences, each observable on every ``cadence / step``-th epoch (campaign/grid.py).
+
+    Raises
+    ------
+    NoCommonStepError
+        When the cadences have no common step (the scenario layer reports it first).
+    """
+    return build_grid(setup.duration_s, tuple(o.cadence_s for o in setup.observables))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AvailabilityMasks:
     """Why each observable is or is not measured at each epoch: ``(K, m)`` bool each.
 
-    ``scheduled``: on the observable's cadence; ``in_windows``: inside its tracking windows
+    ``scheduled``: on the observable's cadence (every ``stride``-th grid epoch,
+    :class:`~liaison_cli.campaign.grid.MeasurementGrid`); ``in_windows``: inside its tracking windows
     (all epochs when it has none); ``line_of_sight``: clear of every occulting body;
     ``closes``: both legs' margins at least the link's ``min_margin_db`` at the
     inter-satellite distance (measurements.link_model ``Crosslink.closes``; always, for a
@@ -302,13 +310,14 @@ class AvailabilityMasks:
 
 
 def availability_masks(
-    setup: CampaignSetup, t_s: np.ndarray, truth: np.ndarray
+    setup: CampaignSetup, grid: MeasurementGrid, truth: np.ndarray
 ) -> AvailabilityMasks:
     """Return the cadence, tracking-window, line-of-sight and link-closure masks ``(K, m)`` of
-    every observable at epochs ``t_s`` ``(K,)`` along ``truth`` ``(n_sc, K, 6)`` (m, m/s)."""
-    cols: dict[str, list[np.ndarray]] = {"scheduled": [], "windows": [], "los": [], "closes": []}
+    every observable on ``grid`` (:func:`measurement_grid`, ``K`` epochs) along ``truth``
+    ``(n_sc, K, 6)`` (m, m/s). The cadence mask is integer arithmetic on the grid index."""
+    t_s = grid.t_s
+    cols: dict[str, list[np.ndarray]] = {"windows": [], "los": [], "closes": []}
     for obs in setup.observables:
-        cols["scheduled"].append(np.mod(t_s + 1e-6, obs.cadence_s) < 1e-3)
         cols["windows"].append(in_windows(t_s, obs.tracking_windows_s))
         ra = truth[obs.spec.initiator, :, :3]
         rb = truth[obs.spec.transponder, :, :3]
@@ -323,17 +332,18 @@ def availability_masks(
             cols["closes"].append(np.asarray(obs.closes(distance_m), dtype=bool))
     stack = {key: np.stack(value, axis=-1) for key, value in cols.items()}
     return AvailabilityMasks(
-        scheduled=stack["scheduled"],
+        scheduled=grid.scheduled(),
         in_windows=stack["windows"],
         line_of_sight=stack["los"],
         closes=stack["closes"],
     )
 
 
-def availability(setup: CampaignSetup, t_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """Return ``(K, m)``: True where observable j is measured at epoch k (its cadence, tracking
-    windows, line of sight clear of every occulting body, and the link closing)."""
-    return availability_masks(setup, t_s, truth).measured
+def availability(setup: CampaignSetup, grid: MeasurementGrid, truth: np.ndarray) -> np.ndarray:
+    """Return ``(K, m)``: True where observable j is measured at epoch k of ``grid`` (its
+    cadence, tracking windows, line of sight clear of every occulting body, and the link
+    closing)."""
+    return availability_masks(setup, grid, truth).measured
 
 
 def _loss(
@@ -484,7 +494,8 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     m = len(setup.observables)
 
     # truth on the filter grid (one adaptive propagation, dense output at the epochs)
-    t_meas = measurement_grid(setup)
+    grid = measurement_grid(setup)
+    t_meas = grid.t_s
     t_all = np.concatenate([[0.0], t_meas])
     truth = propagate(system, setup.initial_states_si, t_all).states  # (n_sc, K+1, 6)
     true_obs = true_observables(
@@ -492,7 +503,7 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         truth[:, 1:],
         frame_rate_rad_s=1.0 / system.units.time_s,
     )
-    masks = availability_masks(setup, t_meas, truth[:, 1:])
+    masks = availability_masks(setup, grid, truth[:, 1:])
     avail = masks.measured
     measurement_record = availability_summary(setup, t_meas, masks)
     if not avail.any():

@@ -22,6 +22,7 @@ from liaison_cli.campaign.budget import (
     campaign_size,
     epoch_count,
 )
+from liaison_cli.campaign.grid import CADENCE_RTOL, NoCommonStepError, common_step
 from liaison_cli.campaign.monte_carlo import (
     BiasRealisation,
     BiasStrategy,
@@ -548,9 +549,10 @@ MAX_SUBSTEPS = 1000
 
 def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
     """Return what makes a scenario's campaign unrunnable though each key is valid alone: a
-    cadence longer than the arc (no measurement), more epochs than MAX_EPOCHS, an
-    ``output.after_day`` beyond the arc, more than MAX_SUBSTEPS substeps. ``liaison validate``
-    and ``liaison run`` both refuse these, with the keys to change."""
+    cadence longer than the arc (no measurement), cadences without a common grid step, more
+    epochs than MAX_EPOCHS, an ``output.after_day`` beyond the arc, more than MAX_SUBSTEPS
+    substeps. ``liaison validate`` and ``liaison run`` both refuse these, with the keys to
+    change."""
     issues = []
     duration_s = scenario.duration_s
     for i, link in enumerate(scenario.links):
@@ -564,18 +566,7 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
                 )
             )
     if not issues:
-        n_epochs = epoch_count(setup)
-        if n_epochs > MAX_EPOCHS:
-            shortest = min(range(len(scenario.links)), key=lambda i: scenario.links[i].cadence_s)
-            issues.append(
-                scenario.issue(
-                    "duration_s",
-                    f"at most {MAX_EPOCHS:,} filter epochs (duration_s / the shortest cadence)",
-                    f"{_count(n_epochs)} epochs ({duration_s:g} s every "
-                    f"{scenario.links[shortest].cadence_s:g} s)",
-                    f"shorten duration_s or lengthen links[{shortest}].cadence_s",
-                )
-            )
+        issues += _grid_issues(scenario, setup)
     given_after = scenario.campaign.output.after_day
     arc_days = duration_s / constants.SECONDS_PER_DAY
     if given_after is not None and given_after * constants.SECONDS_PER_DAY > duration_s:
@@ -598,6 +589,55 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
             )
         )
     return issues
+
+
+def _grid_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
+    """The issues of the filter's grid (campaign/grid.py): links' cadences without a common
+    step, or a step so small that the grid exceeds MAX_EPOCHS; each names both cadences."""
+    links = scenario.links
+    cadences = tuple(link.cadence_s for link in links)
+    shortest = min(range(len(links)), key=lambda i: cadences[i])
+    short = f"links[{shortest}].cadence_s = {cadences[shortest]:.12g} s"
+    try:
+        step = common_step(cadences)
+    except NoCommonStepError as exc:
+        other = next(i for i, c in enumerate(cadences) if c == exc.cadence_s)
+        return [
+            scenario.issue(
+                f"links[{other}].cadence_s",
+                f"a cadence that is an integer multiple of a step common to every link's "
+                f"cadence (within {CADENCE_RTOL:g} relative), as {short} is",
+                f"{cadences[other]:.12g} s ({exc})",
+                "the filter's grid steps by the cadences' common divisor and takes each link "
+                "on every (cadence / step)-th epoch: make the cadences multiples of one step, "
+                "e.g. 45 s and 60 s (step 15 s)",
+            )
+        ]
+    n_epochs = epoch_count(setup)
+    if n_epochs <= MAX_EPOCHS:
+        return []
+    duration_s = scenario.duration_s
+    coarse = [i for i, n in enumerate(step.strides) if n % step.strides[shortest]]
+    if not coarse:  # the shortest cadence divides the others: it is the grid step
+        return [
+            scenario.issue(
+                "duration_s",
+                f"at most {MAX_EPOCHS:,} filter epochs (duration_s / the shortest cadence)",
+                f"{_count(n_epochs)} epochs ({duration_s:g} s every {step.step_s:g} s)",
+                f"shorten duration_s or lengthen links[{shortest}].cadence_s",
+            )
+        ]
+    other = coarse[0]
+    return [
+        scenario.issue(
+            f"links[{other}].cadence_s",
+            f"at most {MAX_EPOCHS:,} filter epochs (duration_s / the grid step, the common "
+            "step of the links' cadences)",
+            f"{_count(n_epochs)} epochs: {cadences[other]:.12g} s and {short} have the common "
+            f"step {step.step_s:.6g} s ({duration_s:g} s every {step.step_s:.6g} s)",
+            "make the cadences multiples of a longer common step, or shorten duration_s",
+        )
+    ]
 
 
 def check_measurements(scenario: Scenario, setup: CampaignSetup) -> CampaignInputs:
@@ -689,9 +729,11 @@ def check_campaign_memory(
                     "duration_s",
                     f"a campaign that fits in the memory available ({available / 2**30:.1f} GiB)",
                     f"about {needed / 2**30:.3g} GiB ({_count(size.n_runs)} runs x "
-                    f"{_count(size.n_epochs)} epochs x {size.n_states} states{at_once})",
-                    "shorten duration_s, lengthen the links' cadence_s, or run fewer runs "
-                    "(monte_carlo.runs, --runs)",
+                    f"{_count(size.n_epochs)} epochs of {size.grid_step_s:.6g} s x "
+                    f"{size.n_states} states{at_once})",
+                    "shorten duration_s, lengthen the links' cadence_s (or make them multiples "
+                    "of a longer common step: the grid steps by their common divisor), or run "
+                    "fewer runs (monte_carlo.runs, --runs)",
                 )
             ]
         )

@@ -18,7 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import availability_masks, prepare_campaign, run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    availability_masks,
+    measurement_grid,
+    prepare_campaign,
+    run_campaign,
+)
 from liaison_cli.errors import InputError
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble_campaign
@@ -67,7 +72,7 @@ def test_closure_follows_the_free_space_loss_and_its_outages_are_counted():
     d = np.linalg.norm(inp.truth[0, 1:, :3] - inp.truth[1, 1:, :3], axis=-1)
     limit = 89_000e3 * 10 ** (-(3.5 - 3.0) / 20)
     away = np.abs(d / limit - 1) > 1e-9  # no epoch sits on the threshold to rounding
-    masks = availability_masks(setup, t, inp.truth[:, 1:])
+    masks = availability_masks(setup, measurement_grid(setup), inp.truth[:, 1:])
     np.testing.assert_array_equal(masks.closes[away, 0], d[away] <= limit)
     (a,) = inp.availability.values()
     base = _baseline_inputs()[1].availability[a.observable]
