@@ -9,7 +9,7 @@ grid used to step by the shortest cadence and keep ``mod(t, cadence) < 1e-3``, w
 Cadences are floats in seconds, so "integer multiple" holds within :data:`CADENCE_RTOL`
 (relative): a cadence within 1e-9 of a multiple of the step is taken as that multiple, and its
 epochs are the grid's (off by at most 1e-9 of each epoch from the cadence's own). A set of
-cadences with no common step of at least the shortest cadence / :data:`MAX_SUBDIVISION` is
+cadences with no common step of at least the shortest cadence / :data:`MAX_SUBDIVISION` (1000) is
 :class:`NoCommonStepError`; the scenario layer reports it, and a step that would make the grid
 exceed the epoch or memory limits (campaign/budget.py), as issues of the cadences' keys.
 """
@@ -28,10 +28,11 @@ from liaison_cli.measurements.schedule import measurement_epochs
 #: Relative tolerance within which a cadence counts as an integer multiple of the grid step.
 CADENCE_RTOL = 1e-9
 
-#: The finest the grid may split the shortest cadence: a step below ``shortest / 1e6`` means
-#: the cadences have no common step worth the name (and a grid of millions of epochs per
-#: measurement).
-MAX_SUBDIVISION = 10**6
+#: The finest the grid may split the shortest cadence. Within CADENCE_RTOL every ratio is
+#: some fraction with a denominator of about 1 / sqrt(1e-9) = 3e4 (60 sqrt 2 / 45 is
+#: 35839 / 26879), so a limit well below that is what tells commensurate cadences (45 s and
+#: 60 s: 3; 60 s and 61.7 s: 600) from cadences with no common step.
+MAX_SUBDIVISION = 1000
 
 
 class NoCommonStepError(InputError):
@@ -68,7 +69,7 @@ def common_step(cadences_s: tuple[float, ...] | list[float]) -> GridStep:
     """Return the largest common step of ``cadences_s`` (s) and each one's integer stride.
 
     Each ratio to the shortest cadence is written as the fraction ``p / q`` with the smallest
-    ``q`` (at most :data:`MAX_SUBDIVISION`) within :data:`CADENCE_RTOL`; the step is the
+    ``q`` within :data:`CADENCE_RTOL` of it (at most :data:`MAX_SUBDIVISION`); the step is the
     shortest cadence over the least common multiple of the ``q``.
 
     Raises
@@ -85,14 +86,14 @@ def common_step(cadences_s: tuple[float, ...] | list[float]) -> GridStep:
     shortest = float(c.min())
     subdivision = 1
     for cadence in np.unique(c):
-        ratio = float(cadence) / shortest
-        fraction = Fraction(ratio).limit_denominator(MAX_SUBDIVISION)
-        if abs(float(fraction) - ratio) > CADENCE_RTOL * ratio:
+        ratio = Fraction(float(cadence)) / Fraction(shortest)  # exact
+        fraction = _simplest_between(ratio * (1 - _RTOL), ratio * (1 + _RTOL))
+        if fraction.denominator > MAX_SUBDIVISION:
             raise NoCommonStepError(
                 cadence,
                 shortest,
-                f"their ratio {ratio:.12g} is no fraction p/q with q <= {MAX_SUBDIVISION:,} "
-                f"within {CADENCE_RTOL:g} relative",
+                f"their ratio {float(ratio):.12g} is no fraction p/q with q <= "
+                f"{MAX_SUBDIVISION:,} within {CADENCE_RTOL:g} relative",
             )
         subdivision = math.lcm(subdivision, fraction.denominator)
         if subdivision > MAX_SUBDIVISION:
@@ -103,8 +104,22 @@ def common_step(cadences_s: tuple[float, ...] | list[float]) -> GridStep:
                 f"{subdivision:,}, finer than {shortest:g} s / {MAX_SUBDIVISION:,}",
             )
     step_s = shortest / subdivision
-    strides = tuple(int(round(float(x) / step_s)) for x in c)
+    strides = tuple(round(float(x) / step_s) for x in c)
     return GridStep(step_s=step_s, strides=strides)
+
+
+_RTOL = Fraction(CADENCE_RTOL)
+
+
+def _simplest_between(low: Fraction, high: Fraction) -> Fraction:
+    """Return the fraction with the smallest denominator in ``[low, high]`` (``0 < low <=
+    high``): the continued-fraction (Stern-Brocot) descent, exact in rationals. (The closest
+    fraction of a bounded denominator, ``Fraction.limit_denominator``, may have a larger
+    denominator than one that is close enough.)"""
+    whole = math.floor(low)
+    if whole == low or whole + 1 <= high:
+        return Fraction(whole if whole == low else whole + 1)
+    return whole + 1 / _simplest_between(1 / (high - whole), 1 / (low - whole))
 
 
 def grid_epoch_count(duration_s: float, step_s: float) -> int:

@@ -291,8 +291,8 @@ class AvailabilityMasks:
     """Why each observable is or is not measured at each epoch: ``(K, m)`` bool each.
 
     ``scheduled``: on the observable's cadence (every ``stride``-th grid epoch,
-    :class:`~liaison_cli.campaign.grid.MeasurementGrid`); ``in_windows``: inside its tracking windows
-    (all epochs when it has none); ``line_of_sight``: clear of every occulting body;
+    :class:`~liaison_cli.campaign.grid.MeasurementGrid`); ``in_windows``: inside its tracking
+    windows (all epochs when it has none); ``line_of_sight``: clear of every occulting body;
     ``closes``: both legs' margins at least the link's ``min_margin_db`` at the
     inter-satellite distance (measurements.link_model ``Crosslink.closes``; always, for a
     link without a budget or threshold).
