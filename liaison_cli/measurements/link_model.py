@@ -25,6 +25,7 @@ from liaison_cli.measurements.link_budget import LegBudget, LinkLeg, evaluate_le
 from liaison_cli.measurements.radiometric import (
     CHIPS_PER_RANGE_CLOCK_CYCLE,
     DopplerTracking,
+    NoiseTerm,
     PnRanging,
     TimeDerivedRanging,
 )
@@ -41,6 +42,23 @@ class RangingMethod(enum.Enum):
     PN = "pn"
     #: Time-derived (telemetry/telecommand time-stamp) ranging, paper eq. (tdrange).
     TIME_DERIVED = "time_derived"
+
+
+class NoiseSource(enum.Enum):
+    """Where the SNRs behind a link's derived sigmas come from (docs/design/link-budget.md)."""
+
+    #: Each error model's SNRs, given at its reference distance and moved with the free-space
+    #: loss (the paper's Table radioparam). The legs' budgets must agree with them within
+    #: NOISE_AGREEMENT_DB at that distance (`noise_disagreements`), or the scenario is refused.
+    REFERENCE = "reference"
+    #: Each leg's budget C/N0 at the noise distance (transmit power, losses, gains, G/T,
+    #: path loss), times the model's power fraction of each component.
+    BUDGET = "budget"
+
+
+#: Most a leg's budget may differ from a reference-distance SNR of a ``noise_from:
+#: reference`` link, dB.
+NOISE_AGREEMENT_DB = 0.1
 
 
 class NoiseDistance(enum.Enum):
@@ -97,6 +115,9 @@ class Crosslink:
     min_margin_db : float or None
         The link measures only while both legs' margins are at least this, dB (0 dB: the
         receiver still decodes at its required Eb/N0); None measures whatever the margin.
+    noise_from : NoiseSource
+        Whether derived sigmas follow the error models' reference-distance SNRs (the default)
+        or the legs' budgets (`NoiseSource`).
     """
 
     name: str
@@ -121,6 +142,7 @@ class Crosslink:
     tracking_windows_s: tuple[tuple[float, float], ...] = ()
     occultation_bodies: tuple[Primary, ...] = (Primary.MOON, Primary.EARTH)
     min_margin_db: float | None = 0.0
+    noise_from: NoiseSource = NoiseSource.REFERENCE
 
     #: Every crosslink here is two-way (STYLE.md's ``is_two_way``); one-way is not modelled.
     is_two_way: ClassVar[bool] = True
@@ -146,6 +168,11 @@ class Crosslink:
                 raise InputError(f"tracking window needs stop > start, got ({start_s}, {stop_s})")
         if (self.uplink is None) != (self.downlink is None):
             raise InputError("give both legs' budgets (uplink and downlink) or neither")
+        if self.noise_from is NoiseSource.BUDGET and self.uplink is None:
+            raise InputError(
+                f"link {self.name!r} takes its noise from its budget (noise_from budget) but has "
+                "none: give the uplink and downlink, or take the noise from the reference SNRs"
+            )
         if self.uplink is None:
             given = {
                 "range": self.given_sigma_range_m,
@@ -199,12 +226,37 @@ class Crosslink:
             return np.full(d.shape, d.max())
         return d
 
-    def derived_sigma_range_m(self, distance_m: ArrayLike | None = None):
-        """Return the range sigma of the chosen ranging method at ``distance_m``, m.
+    def leg_c_n0_dbhz(self, distance_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Return the uplink and downlink budget C/N0 at ``distance_m`` (m, any shape), dB-Hz."""
+        if not self.has_budget:
+            raise InputError(f"link {self.name!r} has no budget (uplink, downlink)")
+        return (
+            np.asarray(evaluate_leg(self.uplink, distance_m).c_n0_dbhz),
+            np.asarray(evaluate_leg(self.downlink, distance_m).c_n0_dbhz),
+        )
 
-        None evaluates at the model's reference distance (89,000 km for the paper's values).
-        """
-        return self.ranging.sigma_range_m(distance_m)
+    def method_sigma_range_m(self, method: RangingMethod, distance_m: ArrayLike | None = None):
+        """Return the range sigma of ``method`` at ``distance_m``, m, from the SNRs that
+        `noise_from` names. None evaluates at the model's reference distance (89,000 km for
+        the paper's values)."""
+        model = self.pn_ranging if method is RangingMethod.PN else self.time_derived_ranging
+        if self.noise_from is NoiseSource.REFERENCE:
+            return model.sigma_range_m(distance_m)
+        d = model.reference_distance_m if distance_m is None else distance_m
+        return model.sigma_range_from_budget_m(*self.leg_c_n0_dbhz(d))
+
+    def derived_sigma_range_m(self, distance_m: ArrayLike | None = None):
+        """Return the range sigma of the chosen ranging method at ``distance_m``, m
+        (`method_sigma_range_m`)."""
+        return self.method_sigma_range_m(self.ranging_method, distance_m)
+
+    def derived_sigma_range_rate_m_s(self, distance_m: ArrayLike | None = None):
+        """Return the two-way Doppler range-rate sigma at ``distance_m`` (None: the model's
+        reference distance), m/s (paper eq. rvsigma), from the SNRs that `noise_from` names."""
+        if self.noise_from is NoiseSource.REFERENCE:
+            return self.doppler.sigma_range_rate_m_s(distance_m)
+        d = self.doppler.reference_distance_m if distance_m is None else distance_m
+        return self.doppler.sigma_range_rate_from_budget_m_s(*self.leg_c_n0_dbhz(d))
 
     def sigma_range_m(self, distance_m: ArrayLike):
         """Return the range sigma of a measurement at ``distance_m``, m: the given one if set,
@@ -217,7 +269,7 @@ class Crosslink:
         """Return the range-rate sigma of a measurement at ``distance_m``, m/s: the given one if
         set, else two-way Doppler (paper eq. rvsigma). Broadcasts over ``distance_m``."""
         if self.given_sigma_range_rate_m_s is None:
-            return self.doppler.sigma_range_rate_m_s(distance_m)
+            return self.derived_sigma_range_rate_m_s(distance_m)
         return _full_like(distance_m, self.given_sigma_range_rate_m_s)
 
     def measurement_epochs_s(self, t_end_s: float, *, start_s: float = 0.0) -> np.ndarray:
@@ -276,13 +328,89 @@ def evaluate_link(link: Crosslink, distance_m: ArrayLike) -> LinkEvaluation:
         distance_m=d,
         uplink=None if link.uplink is None else evaluate_leg(link.uplink, d),
         downlink=None if link.downlink is None else evaluate_leg(link.downlink, d),
-        pn_range_sigma_m=np.asarray(link.pn_ranging.sigma_range_m(d)),
-        time_derived_range_sigma_m=np.asarray(link.time_derived_ranging.sigma_range_m(d)),
-        range_rate_sigma_m_s=np.asarray(link.doppler.sigma_range_rate_m_s(d)),
+        pn_range_sigma_m=np.asarray(link.method_sigma_range_m(RangingMethod.PN, d)),
+        time_derived_range_sigma_m=np.asarray(
+            link.method_sigma_range_m(RangingMethod.TIME_DERIVED, d)
+        ),
+        range_rate_sigma_m_s=np.asarray(link.derived_sigma_range_rate_m_s(d)),
         chip_rate_bias_m=float(link.pn_ranging.chip_mismatch_bias_m()),
         sigma_range_m=np.asarray(link.sigma_range_m(d)),
         sigma_range_rate_m_s=np.asarray(link.sigma_range_rate_m_s(d)),
     )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NoiseDisagreement:
+    """An SNR of a ``noise_from: reference`` link that its leg's budget does not give.
+
+    Attributes
+    ----------
+    block : str
+        The error model's block in a ``links:`` entry: ``ranging.pn``,
+        ``ranging.time_derived`` or ``doppler``.
+    term : NoiseTerm
+        The SNR, its key and power fraction (radiometric.py).
+    reference_distance_m : float
+        The model's reference distance, m.
+    c_n0_dbhz : float
+        The leg's budget C/N0 there, dB-Hz.
+    budget_dbhz : float
+        ``c_n0_dbhz + term.power_fraction_db``: the component's density the budget gives,
+        dB-Hz, against ``term.given_dbhz``.
+    """
+
+    block: str
+    term: NoiseTerm
+    reference_distance_m: float
+    c_n0_dbhz: float
+    budget_dbhz: float
+
+    @property
+    def difference_db(self) -> float:
+        """``given - budget``, dB."""
+        return self.term.given_dbhz - self.budget_dbhz
+
+
+def noise_models(
+    link: Crosslink,
+) -> tuple[tuple[str, PnRanging | TimeDerivedRanging | DopplerTracking], ...]:
+    """Return the error models whose derived sigmas reach the link's measurements, with their
+    blocks: the ranging method's if it measures range without a given sigma, Doppler if it
+    measures range-rate without one."""
+    out = []
+    if "range" in link.measurements and link.given_sigma_range_m is None:
+        block = "pn" if link.ranging_method is RangingMethod.PN else "time_derived"
+        out.append((f"ranging.{block}", link.ranging))
+    if "range_rate" in link.measurements and link.given_sigma_range_rate_m_s is None:
+        out.append(("doppler", link.doppler))
+    return tuple(out)
+
+
+def noise_disagreements(
+    link: Crosslink, tolerance_db: float = NOISE_AGREEMENT_DB
+) -> tuple[NoiseDisagreement, ...]:
+    """Return the reference-distance SNRs of ``link`` that its legs' budgets miss by more than
+    ``tolerance_db`` (dB) at the model's reference distance; none for a link without a budget
+    or with ``noise_from: budget`` (its noise is the budget's)."""
+    if not link.has_budget or link.noise_from is NoiseSource.BUDGET:
+        return ()
+    out = []
+    for block, model in noise_models(link):
+        up, down = link.leg_c_n0_dbhz(model.reference_distance_m)
+        c_n0 = {"uplink": float(up), "downlink": float(down)}
+        for term in model.noise_terms():
+            budget = c_n0[term.leg] + term.power_fraction_db
+            if not abs(term.given_dbhz - budget) <= tolerance_db:
+                out.append(
+                    NoiseDisagreement(
+                        block=block,
+                        term=term,
+                        reference_distance_m=float(model.reference_distance_m),
+                        c_n0_dbhz=c_n0[term.leg],
+                        budget_dbhz=budget,
+                    )
+                )
+    return tuple(out)
 
 
 def chip_rate_bias_integration_time_s(pn: PnRanging) -> float:

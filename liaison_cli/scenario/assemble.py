@@ -52,7 +52,11 @@ from liaison_cli.frames import (
     primary_position_rot_nd,
 )
 from liaison_cli.measurements.link_budget import LinkLeg
-from liaison_cli.measurements.link_model import Crosslink
+from liaison_cli.measurements.link_model import (
+    NOISE_AGREEMENT_DB,
+    Crosslink,
+    noise_disagreements,
+)
 from liaison_cli.measurements.radiometric import (
     PAPER_DOPPLER,
     DopplerTracking,
@@ -260,6 +264,7 @@ def build_crosslink(settings: LinkSettings) -> Crosslink:
         tracking_windows_s=settings.tracking_windows_s,
         occultation_bodies=settings.occultation_bodies,
         min_margin_db=settings.min_margin_db,
+        noise_from=settings.noise_from,
     )
 
 
@@ -386,6 +391,7 @@ def _link_record(link: Crosslink) -> dict[str, Any]:
         "cadence_s": link.cadence_s,
         "light_time": link.light_time,
         "noise_distance": link.noise_distance.value,
+        "noise_from": link.noise_from.value,
         "given_sigma_range_m": link.given_sigma_range_m,
         "given_sigma_range_rate_m_s": link.given_sigma_range_rate_m_s,
         "bias_range_m": link.bias_range_m,
@@ -534,7 +540,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         after_day=after_day,
         requirement=requirement,
     )
-    issues = campaign_issues(scenario, setup)
+    issues = campaign_issues(scenario, setup) + noise_issues(scenario, simulation)
     if issues:
         raise ScenarioError(issues)
     return setup, out.store_every_s
@@ -588,6 +594,34 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
                 "(docs/design/propagator.md); the paper scenarios use 1",
             )
         )
+    return issues
+
+
+def noise_issues(scenario: Scenario, simulation: Simulation) -> list[Issue]:
+    """Return one issue per reference-distance SNR of a ``noise_from: reference`` link that
+    its leg's budget misses by more than NOISE_AGREEMENT_DB at the reference distance
+    (measurements.link_model.noise_disagreements), showing both densities in dB-Hz and the
+    keys behind each: a budget the filter's noise would silently ignore."""
+    issues = []
+    for i, link in enumerate(simulation.links):
+        for miss in noise_disagreements(link):
+            term = miss.term
+            at = f"{miss.reference_distance_m / 1e3:g} km"
+            issues.append(
+                scenario.issue(
+                    f"links[{i}].{miss.block}.{term.key}",
+                    f"{term.quantity} within {NOISE_AGREEMENT_DB:g} dB of what links[{i}]."
+                    f"{term.leg} gives at the reference distance, {miss.budget_dbhz:.2f} dB-Hz "
+                    f"(C/N0 {miss.c_n0_dbhz:.2f} dB-Hz at {at} from its tx_power_dbw, "
+                    "tx_losses_db, tx_gain_dbi, polarisation_loss_db, other_losses_db, "
+                    f"rx_g_over_t_db_k and carrier_hz, plus {miss.block}.{term.fraction_key} "
+                    f"{term.power_fraction_db:.2f} dB)",
+                    f"{term.given_text} ({miss.difference_db:+.2f} dB)",
+                    "the filter's noise follows the reference SNRs, not the budget: set "
+                    f"links[{i}].noise_from: budget, or make the SNR and the budget agree "
+                    "(docs/design/link-budget.md)",
+                )
+            )
     return issues
 
 

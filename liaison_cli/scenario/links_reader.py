@@ -13,7 +13,12 @@ from typing import Any
 
 from liaison_cli.frames import Primary
 from liaison_cli.measurements import link_budget, radiometric
-from liaison_cli.measurements.link_model import OBSERVABLES, NoiseDistance, RangingMethod
+from liaison_cli.measurements.link_model import (
+    OBSERVABLES,
+    NoiseDistance,
+    NoiseSource,
+    RangingMethod,
+)
 from liaison_cli.measurements.radiometric import LegCombination
 from liaison_cli.scenario.checks import (
     MAX_CLOCK_DRIFT,
@@ -66,6 +71,10 @@ _DISTANCE: Check = (
     within(MIN_REFERENCE_DISTANCE_M, 1e13),
 )
 _LOSS: Check = (f"a loss from 0 to {MAX_DB:g} (dB)", within(0.0, MAX_DB))
+_FRACTION: Check = (
+    f"a share of the leg's received power from -{MAX_DB:g} to 0 (dB)",
+    within(-MAX_DB, 0.0),
+)
 
 _LINK_REQUIRED = ("initiator", "transponder")
 _LINK_OPTIONAL = (
@@ -83,6 +92,7 @@ _LINK_OPTIONAL = (
     "clock",
     "tracking_windows_s",
     "occultation_bodies",
+    "noise_from",
 )
 _LEG_CHECKS: dict[str, Check] = {
     "carrier_hz": _FREQUENCY,
@@ -114,6 +124,8 @@ _PN_CHECKS: dict[str, Check] = {
     "reference_distance_m": _DISTANCE,
     "chip_rate_offset_hz": ("a chip-rate offset within +-1e9 (Hz)", within(-1e9, 1e9)),
     "bias_integration_time_s": ("an integration time from 1e-9 to 1e6 (s)", _TIME),
+    "uplink_power_fraction_db": _FRACTION,
+    "downlink_power_fraction_db": _FRACTION,
 }
 _TIME_DERIVED_CHECKS: dict[str, Check] = {
     "correlator_time_s": ("a correlator integration time from 1e-9 to 1e6 (s)", _TIME),
@@ -122,6 +134,8 @@ _TIME_DERIVED_CHECKS: dict[str, Check] = {
     "uplink_es_n0_db": _db("Es/N0", "dB"),
     "downlink_es_n0_db": _db("Es/N0", "dB"),
     "reference_distance_m": _DISTANCE,
+    "uplink_power_fraction_db": _FRACTION,
+    "downlink_power_fraction_db": _FRACTION,
 }
 _DOPPLER_CHECKS: dict[str, Check] = {
     "count_time_s": ("a Doppler count time from 1e-9 to 1e6 (s)", _TIME),
@@ -130,6 +144,9 @@ _DOPPLER_CHECKS: dict[str, Check] = {
     "downlink_loop_snr_db": _db("loop SNR", "dB"),
     "reference_distance_m": _DISTANCE,
     "turnaround_ratio": ("a turnaround ratio from 1e-3 to 1e3 (dimensionless)", within(1e-3, 1e3)),
+    "uplink_power_fraction_db": _FRACTION,
+    "downlink_power_fraction_db": _FRACTION,
+    "downlink_loop_bandwidth_hz": ("a loop bandwidth from 1e-6 to 1e12 (Hz)", _RATE),
 }
 _COMBINATIONS = tuple(rule.value for rule in LegCombination)
 _BODIES = tuple(body.value for body in Primary)
@@ -255,6 +272,14 @@ def _read_link(
             min_margin_db = r.number(m, path, "min_margin_db", expected)
             if min_margin_db is None:
                 min_margin_db = MISSING
+    noise_from = NoiseSource.REFERENCE
+    if "noise_from" in m:
+        choice = r.choice(m, path, "noise_from", tuple(source.value for source in NoiseSource))
+        noise_from = None if choice is None else NoiseSource(choice)
+        if noise_from is NoiseSource.BUDGET and not ("uplink" in m and "downlink" in m):
+            expected = "reference for a link without a budget (its sigmas are given)"
+            hint = "add the uplink and downlink budgets, or drop noise_from"
+            r.add(join_path(path, "noise_from"), expected, "budget", hint)
     bias = _read_bias(r, m.get("bias", MISSING), join_path(path, "bias"), measurements)
     clock = _read_clock(r, m.get("clock", MISSING), join_path(path, "clock"))
     windows = _read_windows(r, m.get("tracking_windows_s", MISSING), path, duration_s)
@@ -267,6 +292,7 @@ def _read_link(
         in (
             *values,
             cadence_s,
+            noise_from,
             sigma,
             bias,
             clock,
@@ -296,6 +322,7 @@ def _read_link(
         tracking_windows_s=windows,
         occultation_bodies=bodies,
         min_margin_db=min_margin_db,
+        noise_from=noise_from,
     )
 
 

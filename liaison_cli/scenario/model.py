@@ -16,7 +16,7 @@ from typing import Any, ClassVar, Literal
 
 from liaison_cli.errors import Issue
 from liaison_cli.frames import KeplerianElements, Primary
-from liaison_cli.measurements.link_model import NoiseDistance, RangingMethod
+from liaison_cli.measurements.link_model import NoiseDistance, NoiseSource, RangingMethod
 from liaison_cli.measurements.radiometric import LegCombination
 
 
@@ -205,7 +205,8 @@ class PnRangingSettings:
 
     Units: ``range_clock_hz``, ``chip_rate_offset_hz`` and ``loop_bandwidth_hz`` in Hz, the
     ranging-clock-to-noise densities in dB-Hz at ``reference_distance_m`` (m),
-    ``bias_integration_time_s`` in s (None: ``1 / loop_bandwidth_hz``).
+    ``bias_integration_time_s`` in s (None: ``1 / loop_bandwidth_hz``), the legs' ranging
+    power fractions in dB (<= 0).
     """
 
     range_clock_hz: float
@@ -216,6 +217,8 @@ class PnRangingSettings:
     combination: LegCombination
     chip_rate_offset_hz: float
     bias_integration_time_s: float | None
+    uplink_power_fraction_db: float
+    downlink_power_fraction_db: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -224,7 +227,7 @@ class TimeDerivedRangingSettings:
     :class:`~liaison_cli.measurements.radiometric.TimeDerivedRanging`.
 
     Units: ``correlator_time_s`` in s, symbol rates in symbol/s, ``Es/N0`` in dB at
-    ``reference_distance_m`` (m).
+    ``reference_distance_m`` (m), the legs' data power fractions in dB (<= 0).
     """
 
     correlator_time_s: float
@@ -234,6 +237,8 @@ class TimeDerivedRangingSettings:
     downlink_es_n0_db: float
     reference_distance_m: float
     combination: LegCombination
+    uplink_power_fraction_db: float
+    downlink_power_fraction_db: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -257,7 +262,8 @@ class DopplerSettings:
 
     Units: ``count_time_s`` in s, ``uplink_loop_bandwidth_hz`` in Hz, the uplink ``P_C/N0`` in
     dB-Hz and the downlink loop SNR in dB at ``reference_distance_m`` (m), ``turnaround_ratio``
-    dimensionless.
+    dimensionless, the legs' carrier power fractions in dB (<= 0), ``downlink_loop_bandwidth_hz``
+    in Hz.
     """
 
     count_time_s: float
@@ -267,6 +273,9 @@ class DopplerSettings:
     reference_distance_m: float
     turnaround_ratio: float
     combination: LegCombination
+    uplink_power_fraction_db: float
+    downlink_power_fraction_db: float
+    downlink_loop_bandwidth_hz: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -315,6 +324,9 @@ class LinkSettings:
     min_margin_db : float | None
         The link measures only while both legs' margins are at least this, dB (0 by default);
         None measures whatever the margin. No effect without a budget.
+    noise_from : NoiseSource
+        Derived sigmas from the error models' reference-distance SNRs (default; the budget must
+        agree with them within 0.1 dB) or from the legs' budgets.
     """
 
     name: str
@@ -337,6 +349,7 @@ class LinkSettings:
     clock_offset_s: float | None = None  # None: no clock model
     clock_drift_s_per_s: float | None = None
     min_margin_db: float | None = 0.0
+    noise_from: NoiseSource = NoiseSource.REFERENCE
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -18,6 +18,7 @@ set:
 axes:
   links[0].measurements: [[range], [range_rate], [range], [range]]
   links[0].ranging.method: [pn, pn, time_derived, pn]
+  links[0].uplink.tx_power_dbw: [3.0, 3.0, 3.82, 3.0]   # as paper/time_derived.yaml
   links[0].bias: [{range_m: 0.0}, {range_rate_m_s: 0.0}, {range_m: 0.0}, {range_m: 10.0}]
   bias.strategy: [neglected, neglected, neglected, estimated]
 names: [range-pn, range-rate, range-time-derived, range-pn-bias-estimated]

@@ -16,6 +16,9 @@ set:
   bias.sigma_range_m: 10.0             # a-priori 1 sigma of the estimated bias (third case)
 axes:
   links[0].ranging.method: [pn, time_derived, time_derived]
+  # time-derived ranging's uplink Es/N0 needs 0.82 dB more power than the Table's uplink
+  # (time_derived.yaml; docs/design/link-budget.md, section 5f')
+  links[0].uplink.tx_power_dbw: [3.0, 3.82, 3.82]
   links[0].bias: [{range_m: 0.0}, {range_m: 0.0}, {range_m: 10.0}]
   bias.strategy: [neglected, neglected, estimated]
 names: [pn, time-derived, time-derived-bias-estimated]

@@ -1,8 +1,8 @@
 # The founding paper's time-derived ranging case: Turan, Speretta & Gill (2022), section
 # "Simulation setup" ("two different measurement error cases ... conventional pseudo-noise
 # ranging ... and the time-derived ranging method").  Identical to baseline.yaml except the
-# name and `ranging.method`: range from time stamps in the telemetry/telecommand frames,
-# 102.44 m (1 sigma, two-way) at 89,000 km.
+# name, `ranging.method` and the uplink's transmit power: range from time stamps in the
+# telemetry/telecommand frames, 102.44 m (1 sigma, two-way) at 89,000 km.
 # Units: SI, angles in degrees where the key says _deg; the rotating state is
 # nondimensional (CRTBP units of `dynamics`).
 name: paper-time-derived
@@ -48,7 +48,10 @@ links:
     transponder: LUMIO
     uplink:                          # LPF -> LUMIO
       carrier_hz: 2100.0e6
-      tx_power_dbw: 3.0
+      # The Table's Es/N0 = -1 dB at 2700 symbol/s needs 0.82 dB more uplink C/N0 than its
+      # 3 dBW budget gives even with all the power in the data (-1.82 dB): the paper's "higher
+      # transmit power" of this configuration (docs/design/link-budget.md, section 5f').
+      tx_power_dbw: 3.82
       tx_losses_db: 1.0
       tx_gain_dbi: 23.6
       polarisation_loss_db: 0.5
