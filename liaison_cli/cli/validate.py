@@ -71,6 +71,7 @@ def validate(
             resolved["campaign"] = {
                 "runs": size.n_runs,
                 "epochs": size.n_epochs,
+                "grid_step_s": size.grid_step_s,
                 "states": size.n_states,
                 "memory_estimate_bytes": size.memory_bytes,
             }
@@ -142,7 +143,8 @@ def _print_tables(resolved: dict[str, Any]) -> None:
     campaign = resolved.get("campaign")
     if campaign:
         console.print_note(
-            f"Campaign: {campaign['runs']} runs x {campaign['epochs']:,} epochs x "
+            f"Campaign: {campaign['runs']} runs x {campaign['epochs']:,} epochs "
+            f"(every {campaign['grid_step_s']:g} s) x "
             f"{campaign['states']} states, about "
             f"{campaign['memory_estimate_bytes'] / 2**30:.2f} GiB of memory (estimate)."
         )

@@ -157,6 +157,7 @@ def _link_record(survey: LinkSurvey) -> dict[str, Any]:
         "measurements": list(link.measurements),
         "ranging_method": link.ranging_method.value,
         "noise_distance": link.noise_distance.value,
+        "noise_from": link.noise_from.value,
         "distance_m": survey.distance_m,
         "distance_source": "given" if survey.distance_given else "worst_case",
         "distance_min_m": extremes.min_m,
