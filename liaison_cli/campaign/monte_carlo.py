@@ -928,8 +928,15 @@ def summarise(
         per_sc[name], _ = statistics.spacecraft_summary(
             inp.t_all, err[..., 6 * s : 6 * s + 6], sig[..., 6 * s : 6 * s + 6], after_s, req
         )
+    # NIS over the epochs on some observable's cadence: with several cadences the grid has
+    # epochs on none (45 s and 60 s: 15 s steps, half of them empty), which would dilute the
+    # measurements per epoch behind the NIS bounds. One cadence: every epoch (as before).
+    on_cadence = measurement_grid(setup).scheduled().any(axis=1)
+    t_nis, nis_on = (
+        (inp.t_meas, nis) if on_cadence.all() else (inp.t_meas[on_cadence], nis[:, on_cadence])
+    )
     consistency, _ = statistics.consistency_summary(
-        inp.t_all, inp.t_meas, nees, nis, err.shape[-1], after_s, ok_runs=status == STATUS_OK
+        inp.t_all, t_nis, nees, nis_on, err.shape[-1], after_s, ok_runs=status == STATUS_OK
     )
     after = inp.t_all >= after_s
     bias_rms = {

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from liaison_cli.analysis import statistics
 from liaison_cli.campaign import budget
 from liaison_cli.campaign.grid import (
     CADENCE_RTOL,
@@ -160,3 +161,16 @@ def test_a_common_step_too_fine_for_the_epoch_limit_is_an_issue():
     assert issue.key_path == "links[1].cadence_s"
     assert f"{budget.MAX_EPOCHS:,}" in issue.expected
     assert "86,400,000 epochs: 1.001 s and links[0].cadence_s = 1 s" in issue.got
+
+
+def test_nis_bounds_count_the_measurements_of_the_epochs_on_some_cadence(three_spacecraft):
+    """Half of the 15 s grid is on no cadence (45, 60, 90 s); the NIS bounds average the
+    measurements over the other half (counted from the residuals), and the NIS is inside."""
+    setup, _, result = three_spacecraft
+    after = result.measurement_t_s >= setup.after_day * 86400.0
+    per_epoch = np.count_nonzero(np.isfinite(result.residuals), axis=(0, 2))[after]
+    assert np.count_nonzero(per_epoch == 0) == per_epoch.size // 2
+    samples = int(np.round(per_epoch[per_epoch > 0].mean()))
+    consistency = result.summary.consistency
+    assert consistency.nis_bounds == statistics.chi2_mean_bounds(1, samples)
+    assert consistency.nis_bounds[0] <= consistency.nis_mean <= consistency.nis_bounds[1]
