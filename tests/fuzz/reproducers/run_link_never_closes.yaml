@@ -78,6 +78,7 @@ links:
     measurements:
       - "range"
     cadence_s: 60.0
+    noise_from: budget  # the weak uplink is the point: its reference SNRs would be refused
     sigma:
       noise_distance: "worst_case"
 filter:

@@ -32,7 +32,7 @@ links:
     transponder: "LUMIO"
     uplink:
       carrier_hz: 2100000000.0
-      tx_power_dbw: 3.0
+      tx_power_dbw: 3.82  # the power time-derived ranging's Es/N0 needs (paper/time_derived.yaml)
       tx_losses_db: 1.0
       tx_gain_dbi: 23.6
       polarisation_loss_db: 0.5
