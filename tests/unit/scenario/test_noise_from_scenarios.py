@@ -13,7 +13,8 @@ from liaison_cli.campaign.monte_carlo import prepare_campaign
 from liaison_cli.errors import ScenarioError
 from liaison_cli.measurements.link_model import NoiseSource
 from liaison_cli.scenario import assemble, load_default_scenario, load_scenario, load_scenario_text
-from liaison_cli.scenario.assemble import assemble_campaign, noise_issues
+from liaison_cli.scenario.assemble import assemble_campaign
+from liaison_cli.scenario.link_checks import noise_issues
 from liaison_cli.scenario.sweep_reader import is_sweep_file, load_sweep
 
 REPO = Path(__file__).resolve().parents[3]
