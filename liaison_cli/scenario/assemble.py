@@ -16,11 +16,9 @@ import numpy as np
 
 from liaison_cli import constants
 from liaison_cli.campaign.budget import (
-    MAX_EPOCHS,
     CampaignSize,
     available_memory_bytes,
     campaign_size,
-    epoch_count,
 )
 from liaison_cli.campaign.monte_carlo import (
     BiasRealisation,
@@ -59,6 +57,7 @@ from liaison_cli.measurements.radiometric import (
     TimeDerivedRanging,
 )
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
+from liaison_cli.scenario.link_checks import grid_issues, noise_issues
 from liaison_cli.scenario.model import (
     DynamicsSettings,
     HaloState,
@@ -259,6 +258,7 @@ def build_crosslink(settings: LinkSettings) -> Crosslink:
         tracking_windows_s=settings.tracking_windows_s,
         occultation_bodies=settings.occultation_bodies,
         min_margin_db=settings.min_margin_db,
+        noise_from=settings.noise_from,
     )
 
 
@@ -385,6 +385,7 @@ def _link_record(link: Crosslink) -> dict[str, Any]:
         "cadence_s": link.cadence_s,
         "light_time": link.light_time,
         "noise_distance": link.noise_distance.value,
+        "noise_from": link.noise_from.value,
         "given_sigma_range_m": link.given_sigma_range_m,
         "given_sigma_range_rate_m_s": link.given_sigma_range_rate_m_s,
         "bias_range_m": link.bias_range_m,
@@ -523,7 +524,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         after_day=after_day,
         requirement=requirement,
     )
-    issues = campaign_issues(scenario, setup)
+    issues = campaign_issues(scenario, setup) + noise_issues(scenario, simulation)
     if issues:
         raise ScenarioError(issues)
     return setup, out.store_every_s
@@ -538,9 +539,10 @@ MAX_SUBSTEPS = 1000
 
 def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
     """Return what makes a scenario's campaign unrunnable though each key is valid alone: a
-    cadence longer than the arc (no measurement), more epochs than MAX_EPOCHS, an
-    ``output.after_day`` beyond the arc, more than MAX_SUBSTEPS substeps. ``liaison validate``
-    and ``liaison run`` both refuse these, with the keys to change."""
+    cadence longer than the arc (no measurement), cadences without a common grid step, more
+    epochs than MAX_EPOCHS, an ``output.after_day`` beyond the arc, more than MAX_SUBSTEPS
+    substeps. ``liaison validate`` and ``liaison run`` both refuse these, with the keys to
+    change."""
     issues = []
     duration_s = scenario.duration_s
     for i, link in enumerate(scenario.links):
@@ -554,18 +556,7 @@ def campaign_issues(scenario: Scenario, setup: CampaignSetup) -> list[Issue]:
                 )
             )
     if not issues:
-        n_epochs = epoch_count(setup)
-        if n_epochs > MAX_EPOCHS:
-            shortest = min(range(len(scenario.links)), key=lambda i: scenario.links[i].cadence_s)
-            issues.append(
-                scenario.issue(
-                    "duration_s",
-                    f"at most {MAX_EPOCHS:,} filter epochs (duration_s / the shortest cadence)",
-                    f"{_count(n_epochs)} epochs ({duration_s:g} s every "
-                    f"{scenario.links[shortest].cadence_s:g} s)",
-                    f"shorten duration_s or lengthen links[{shortest}].cadence_s",
-                )
-            )
+        issues += grid_issues(scenario, setup)
     given_after = scenario.campaign.output.after_day
     arc_days = duration_s / constants.SECONDS_PER_DAY
     if given_after is not None and given_after * constants.SECONDS_PER_DAY > duration_s:
@@ -679,9 +670,11 @@ def check_campaign_memory(
                     "duration_s",
                     f"a campaign that fits in the memory available ({available / 2**30:.1f} GiB)",
                     f"about {needed / 2**30:.3g} GiB ({_count(size.n_runs)} runs x "
-                    f"{_count(size.n_epochs)} epochs x {size.n_states} states{at_once})",
-                    "shorten duration_s, lengthen the links' cadence_s, or run fewer runs "
-                    "(monte_carlo.runs, --runs)",
+                    f"{_count(size.n_epochs)} epochs of {size.grid_step_s:.6g} s x "
+                    f"{size.n_states} states{at_once})",
+                    "shorten duration_s, lengthen the links' cadence_s (or make them multiples "
+                    "of a longer common step: the grid steps by their common divisor), or run "
+                    "fewer runs (monte_carlo.runs, --runs)",
                 )
             ]
         )
