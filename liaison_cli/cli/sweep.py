@@ -1,8 +1,8 @@
-"""`liaison sweep`: the cases of a sweep file on a local process pool, into one results file."""
+"""`liaison sweep`: the cases of a sweep file on an executor (this process or a local process
+pool), into one results file written by this process alone."""
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import os
@@ -13,6 +13,7 @@ from typing import Annotated
 import typer
 
 from liaison_cli import __version__
+from liaison_cli.campaign.executors import Executor, LocalPool, Serial
 from liaison_cli.campaign.result import SpacecraftSummary
 from liaison_cli.campaign.sweep import CaseOutcome, CaseTask, run_cases
 from liaison_cli.cli import app, console
@@ -56,7 +57,7 @@ def sweep(
             "-w",
             min=1,
             help="Cases at once (default: the CPU count, at most the cases to run): this "
-            "process and N-1 spawned workers.",
+            "process and N-1 worker processes.",
         ),
     ] = None,
     threads: Annotated[
@@ -185,9 +186,9 @@ def _run(
 ) -> tuple[dict[str, SweepCaseRecord], dict[str, CaseSource], dict[str, int]]:
     """Run the selected cases not already done; store each as it ends (part files).
 
-    ``workers`` cases at once (default: the CPUs, at most the cases to run), ``threads``
-    numba threads each (default: the workers asked for // the lanes used, so that a sweep
-    uses as many cores as workers were asked for)."""
+    ``workers`` cases at once (default: the CPUs, at most the cases to run): ``Serial`` for
+    one, else ``LocalPool``; ``threads`` numba threads each (default: the workers asked for //
+    the lanes used, so that a sweep uses as many cores as workers were asked for)."""
     fingerprints = {c.name: spec.fingerprint(c.name) for c in selected}
     sources = {} if overwrite else finished_cases(path, fingerprints)
     todo = [c for c in selected if c.name not in sources]
@@ -221,28 +222,24 @@ def _run(
         )
         for c in todo
     ]
+    executor: Executor = (
+        Serial(threads) if n_workers == 1 else LocalPool(workers=n_workers, threads=threads)
+    )
     with console.sweep_progress(len(todo), {c.name: spec.case_runs[c.name] for c in todo}) as bar:
-
-        def on_outcome(outcome: CaseOutcome) -> None:
-            c = by_name[outcome.name]
-            if outcome.ok:  # the worker stored it in its part file (store_case)
-                sources[c.name] = CaseSource(Path(outcome.stored))
-                records[c.name] = record(c, STATUS_OK)
-            else:
-                records[c.name] = record(c, STATUS_FAILED, outcome)
-            bar.finish(c.name)
-
         try:
-            run_cases(
-                tasks,
-                prepare_case,
-                workers=n_workers,
-                worker_threads=threads,
-                finish=functools.partial(store_case, output=str(path)),
-                on_progress=bar.runs,
-                on_start=bar.start,
-                on_outcome=on_outcome,
+            outcomes = run_cases(
+                tasks, prepare_case, executor, on_progress=bar.runs, on_start=bar.start
             )
+            for outcome in outcomes:  # this process alone writes: one part file per case
+                c = by_name[outcome.name]
+                if outcome.ok:
+                    part = store_case(outcome.result, outcome.extra, output=str(path))
+                    sources[c.name] = CaseSource(Path(part))
+                    records[c.name] = record(c, STATUS_OK)
+                else:
+                    records[c.name] = record(c, STATUS_FAILED, outcome)
+                del outcome  # its arrays go now, not when the next case ends
+                bar.finish(c.name)
         except KeyboardInterrupt:
             done = sum(1 for c in todo if c.name in sources)
             console.error_console.print(

@@ -19,8 +19,9 @@ Layout
 
 Resume
 ------
-Each finished case is written at once, by :func:`~liaison_cli.results.hdf5.write_campaign`
-(atomic: locked temporary name, then rename), to its own part file
+Each finished case is written at once by the sweep's process (workers return campaigns as data),
+by :func:`~liaison_cli.results.hdf5.write_campaign` (atomic: locked temporary name, then
+rename), to its own part file
 ``<output>.parts/<fingerprint>.h5``. :func:`finished_cases` finds the cases already done, in
 part files and in an existing output; :func:`write_sweep` copies them (HDF5 object copy: the
 stored bytes, unchanged) into a temporary file renamed to the output when complete;
@@ -189,10 +190,11 @@ def write_case_part(
 
 
 def store_case(result: CampaignResult, extra: Mapping[str, Any], *, output: str) -> str:
-    """Write a finished case to its part file and return the part's path (runs in a worker).
+    """Write a finished case to its part file and return the part's path.
 
-    The ``finish`` function of ``campaign.sweep.run_cases`` for ``liaison sweep``: the worker
-    that computed the case stores it, so only a path travels back to the parent process.
+    Called by ``liaison sweep`` in its own process for each outcome an executor returns
+    (``campaign/executors.py``): workers return the campaign as data and only the client
+    writes files, one atomic write per case.
 
     Parameters
     ----------

@@ -1,4 +1,5 @@
-"""Sweep expansion (product, zip, names, seeds) and the case runner (campaign/sweep.py)."""
+"""Sweep expansion (product, zip, names, seeds) and the case runner (campaign/sweep.py); the
+executors that run the cases are tested in test_executors.py."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from liaison_cli.campaign.sweep import (
     case_seed,
     expand_sweep,
     name_hash,
+    run_case,
     run_cases,
 )
 from liaison_cli.scenario.sweep_reader import load_sweep, prepare_case
@@ -87,48 +89,30 @@ def test_common_seeds_give_every_case_the_sweep_seed():
     assert {c.seed for c in cases} == {42}
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_a_failing_case_is_reported_and_the_others_finish(tmp_path, workers):
-    """The second case's payload is not a valid scenario: it fails in its worker, the others
-    finish, and (with workers) the numbers do not depend on the process or thread count."""
+def test_run_cases_on_the_default_executor_yields_each_case_as_data(tmp_path):
+    """Serial by default: one outcome per task, the campaign itself in it (the caller stores
+    it), the same numbers as the case run alone with run_case; a bad payload fails alone."""
     sweep = _tiny_sweep(tmp_path)
     names = [c.name for c in sweep.cases]
     tasks = [CaseTask(name=n, payload=(sweep.case_texts[n], n), n_runs=2) for n in names]
     tasks.insert(1, CaseTask(name="broken", payload=("name: [unclosed", "broken"), n_runs=2))
-    seen, progress = [], []
-    outcomes = run_cases(
-        tasks,
-        prepare_case,
-        workers=workers,
-        on_outcome=lambda o: seen.append(o.name),
-        on_progress=lambda name, done, total: progress.append((name, done, total)),
+    started, progress = [], []
+    outcomes = list(
+        run_cases(
+            tasks,
+            prepare_case,
+            on_start=started.append,
+            on_progress=lambda name, done, total: progress.append((name, done, total)),
+        )
     )
+    assert [o.name for o in outcomes] == started == [t.name for t in tasks]
     by_name = {o.name: o for o in outcomes}
-    assert sorted(seen) == sorted(["broken", *names])
     assert not by_name["broken"].ok and by_name["broken"].error.startswith("ScenarioError")
-    assert all(by_name[n].ok for n in names)
-    assert (names[0], 2, 2) in progress  # runs reported from the worker
-    reference = run_cases(tasks[:1], prepare_case, workers=1)[0].result
-    np.testing.assert_array_equal(by_name[names[0]].result.errors, reference.errors)
-
-
-def test_a_worker_that_dies_fails_its_case_and_the_pool_restarts(tmp_path):
-    """The first case SIGKILLs its worker (forked on Linux): that case is reported as died,
-    the pool is restarted (spawned) and the other cases finish with the numbers of a
-    one-process sweep."""
-    from sweep_helpers import prepare_or_die
-
-    sweep = _tiny_sweep(tmp_path)
-    names = [c.name for c in sweep.cases]
-    tasks = [CaseTask(name="die", payload=(sweep.case_texts[names[0]], "die"), n_runs=2)]
-    tasks += [CaseTask(name=n, payload=(sweep.case_texts[n], n), n_runs=2) for n in names]
-    tasks.append(CaseTask(name="again", payload=(sweep.case_texts[names[0]], "x"), n_runs=2))
-    outcomes = {o.name: o for o in run_cases(tasks, prepare_or_die, workers=2)}
-    assert not outcomes["die"].ok and outcomes["die"].error.startswith("WorkerDied")
-    assert all(outcomes[n].ok for n in [*names, "again"])
-    reference = run_cases(tasks[1:2], prepare_case, workers=1)[0].result
-    np.testing.assert_array_equal(outcomes[names[0]].result.errors, reference.errors)
-    np.testing.assert_array_equal(outcomes["again"].result.errors, reference.errors)
+    assert by_name["broken"].result is None
+    assert all(by_name[n].ok and by_name[n].extra["scenario_text"] for n in names)
+    assert all((n, 2, 2) in progress for n in names)
+    alone = run_case(tasks[0], prepare_case)
+    np.testing.assert_array_equal(by_name[names[0]].result.errors, alone.result.errors)
 
 
 def _tiny_sweep(tmp_path):

@@ -1,4 +1,4 @@
-"""Sweep workers die with their parent (campaign/sweep.py, _die_with_parent): a kill -9 of the
+"""Sweep workers die with their parent (campaign/executors.py, _die_with_parent): a kill -9 of the
 process running the sweep leaves no worker behind, forked or spawned, and the watchdog alone
 suffices where there is no parent-death signal."""
 
@@ -19,16 +19,16 @@ pytestmark = pytest.mark.skipif(os.name != "posix", reason="parent pids and sign
 SWEEP = textwrap.dedent(
     """
     import sys, time
-    from liaison_cli.campaign import sweep
+    from liaison_cli.campaign import executors, sweep
 
     def slow(payload):
         time.sleep(600)
 
     if __name__ == "__main__":
         if sys.argv[1] == "spawn":
-            sweep._fork_context = lambda: None  # as after a worker died: a spawned pool
+            executors._fork_context = lambda: None  # as after a worker died: spawned workers
         tasks = [sweep.CaseTask(name=f"c{i}", payload=i, n_runs=1) for i in range(3)]
-        sweep.run_cases(tasks, slow, workers=3)
+        list(sweep.run_cases(tasks, slow, executors.LocalPool(workers=3)))
     """
 )
 
@@ -36,7 +36,7 @@ SWEEP = textwrap.dedent(
 WATCHDOG = textwrap.dedent(
     """
     import multiprocessing, os, threading, time
-    from liaison_cli.campaign.sweep import _watch_parent
+    from liaison_cli.campaign.executors import _watch_parent
 
     def child(parent):
         threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
@@ -100,12 +100,12 @@ def test_a_killed_sweep_leaves_no_worker(tmp_path, start):
     workers: list[int] = []
     try:
         deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:  # two workers (and the resource tracker)
+        while time.monotonic() < deadline:  # two workers (spawn: and the resource tracker)
             workers = [pid for pid in _children(parent.pid) if _running(pid)]
-            if len(workers) >= 3:
+            if len(workers) >= (2 if start == "fork" else 3):
                 break
             time.sleep(0.05)
-        assert len(workers) >= 3, f"the pool did not start: children {workers}"
+        assert len(workers) >= 2, f"the pool did not start: children {workers}"
         time.sleep(0.5 if start == "fork" else 3.0)  # spawned workers: past their imports
         parent.send_signal(signal.SIGKILL)
         parent.wait()
@@ -134,7 +134,7 @@ def test_the_watchdog_alone_ends_an_orphan(tmp_path):
 
 
 def test_a_worker_whose_parent_is_already_gone_exits_at_once():
-    code = "from liaison_cli.campaign.sweep import _die_with_parent\n_die_with_parent(1)\n"
+    code = "from liaison_cli.campaign.executors import _die_with_parent\n_die_with_parent(1)\n"
     result = subprocess.run(
         [sys.executable, "-c", code + "print('survived')"], capture_output=True, text=True
     )
