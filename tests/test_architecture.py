@@ -185,7 +185,6 @@ MAX_PARAMETERS = 16
 MODULE_LINES_ALLOWLIST = {
     "analysis/observability.py": 776,  # issue 11
     "campaign/monte_carlo.py": 941,  # issue 11
-    "results/hdf5.py": 1290,  # issue 11, item 6
 }
 
 #: Functions over MAX_PARAMETERS parameters on main at 342f864 ("path::qualified name" ->

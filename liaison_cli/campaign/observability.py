@@ -37,7 +37,8 @@ from liaison_cli.campaign.result import CampaignWarning, ObservableAvailability
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ObservabilityStudy:
-    """What ``liaison observability`` computes; results/hdf5.py writes it as ``observability/``.
+    """What ``liaison observability`` computes; results/observability_file.py writes it as
+    ``observability/``.
 
     Attributes
     ----------

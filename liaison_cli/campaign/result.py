@@ -133,7 +133,7 @@ class CampaignSummary:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CampaignResult:
-    """Everything a campaign computed; ``results.hdf5`` writes and reads exactly this.
+    """Everything a campaign computed; ``results.campaign_file`` writes and reads exactly this.
 
     Attributes
     ----------

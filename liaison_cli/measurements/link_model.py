@@ -21,14 +21,16 @@ from numpy.typing import ArrayLike
 
 from liaison_cli.errors import InputError
 from liaison_cli.frames import Primary
-from liaison_cli.measurements.link_budget import LegBudget, LinkLeg, evaluate_leg, require_positive
-from liaison_cli.measurements.observables import Observable
-from liaison_cli.measurements.radiometric import (
-    CHIPS_PER_RANGE_CLOCK_CYCLE,
+from liaison_cli.measurements.error_models import (
     DopplerTracking,
     NoiseTerm,
     PnRanging,
     TimeDerivedRanging,
+)
+from liaison_cli.measurements.link_budget import LegBudget, LinkLeg, evaluate_leg, require_positive
+from liaison_cli.measurements.observables import Observable
+from liaison_cli.measurements.radiometric import (
+    CHIPS_PER_RANGE_CLOCK_CYCLE,
 )
 from liaison_cli.measurements.schedule import in_windows, measurement_epochs
 
@@ -380,10 +382,10 @@ def noise_models(
     blocks: the ranging method's if it measures range without a given sigma, Doppler if it
     measures range-rate without one."""
     out = []
-    if "range" in link.measurements and link.given_sigma_range_m is None:
+    if Observable.RANGE in link.measurements and link.given_sigma_range_m is None:
         block = "pn" if link.ranging_method is RangingMethod.PN else "time_derived"
         out.append((f"ranging.{block}", link.ranging))
-    if "range_rate" in link.measurements and link.given_sigma_range_rate_m_s is None:
+    if Observable.RANGE_RATE in link.measurements and link.given_sigma_range_rate_m_s is None:
         out.append(("doppler", link.doppler))
     return tuple(out)
 

@@ -166,7 +166,7 @@ def write_case_part(
     fingerprint : str
         The case's fingerprint (its part file's name).
     result, scenario_text, resolved_parameters, software_version, store_every_s
-        As for :func:`~liaison_cli.results.hdf5.write_campaign`.
+        As for :func:`~liaison_cli.results.campaign_file.write_campaign`.
     scenario_fingerprint : str, optional
         The case scenario's ``Scenario.fingerprint`` (the case group's root attribute).
     """

@@ -48,14 +48,14 @@ from liaison_cli.frames import (
     elements_to_rotating_nd,
     primary_position_rot_nd,
 )
-from liaison_cli.measurements.link_budget import LinkLeg
-from liaison_cli.measurements.link_model import Crosslink
-from liaison_cli.measurements.radiometric import (
+from liaison_cli.measurements.error_models import (
     PAPER_DOPPLER,
     DopplerTracking,
     PnRanging,
     TimeDerivedRanging,
 )
+from liaison_cli.measurements.link_budget import LinkLeg
+from liaison_cli.measurements.link_model import Crosslink
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
 from liaison_cli.scenario.link_checks import grid_issues, noise_issues
 from liaison_cli.scenario.model import (

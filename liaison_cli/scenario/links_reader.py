@@ -12,7 +12,7 @@ from collections.abc import Callable
 from typing import Any
 
 from liaison_cli.frames import Primary
-from liaison_cli.measurements import link_budget, radiometric
+from liaison_cli.measurements import error_models, link_budget
 from liaison_cli.measurements.link_model import (
     OBSERVABLES,
     NoiseDistance,
@@ -20,7 +20,9 @@ from liaison_cli.measurements.link_model import (
     RangingMethod,
 )
 from liaison_cli.measurements.observables import Observable
-from liaison_cli.measurements.radiometric import LegCombination
+from liaison_cli.measurements.radiometric import (
+    LegCombination,
+)
 from liaison_cli.scenario.checks import (
     MAX_CLOCK_DRIFT,
     MAX_CLOCK_OFFSET_S,
@@ -153,9 +155,9 @@ _COMBINATIONS = tuple(rule.value for rule in LegCombination)
 _BODIES = tuple(body.value for body in Primary)
 #: Defaults of each error-model block: the paper presets (measurements/radiometric.py).
 _BLOCK_DEFAULTS = {
-    "pn": radiometric.PAPER_PN_RANGING,
-    "time_derived": radiometric.PAPER_TIME_DERIVED_RANGING,
-    "doppler": radiometric.PAPER_DOPPLER,
+    "pn": error_models.PAPER_PN_RANGING,
+    "time_derived": error_models.PAPER_TIME_DERIVED_RANGING,
+    "doppler": error_models.PAPER_DOPPLER,
 }
 _BLOCK_CHECKS = {"pn": _PN_CHECKS, "time_derived": _TIME_DERIVED_CHECKS, "doppler": _DOPPLER_CHECKS}
 

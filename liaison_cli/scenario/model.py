@@ -18,7 +18,9 @@ from liaison_cli.errors import Issue
 from liaison_cli.frames import KeplerianElements, Primary
 from liaison_cli.measurements.link_model import NoiseDistance, NoiseSource, RangingMethod
 from liaison_cli.measurements.observables import Observable
-from liaison_cli.measurements.radiometric import LegCombination
+from liaison_cli.measurements.radiometric import (
+    LegCombination,
+)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -202,7 +204,7 @@ class LegSettings:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PnRangingSettings:
     """PN ranging parameters: the fields of
-    :class:`~liaison_cli.measurements.radiometric.PnRanging`.
+    :class:`~liaison_cli.measurements.error_models.PnRanging`.
 
     Units: ``range_clock_hz``, ``chip_rate_offset_hz`` and ``loop_bandwidth_hz`` in Hz, the
     ranging-clock-to-noise densities in dB-Hz at ``reference_distance_m`` (m),
@@ -225,7 +227,7 @@ class PnRangingSettings:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TimeDerivedRangingSettings:
     """Time-derived ranging parameters; the fields of
-    :class:`~liaison_cli.measurements.radiometric.TimeDerivedRanging`.
+    :class:`~liaison_cli.measurements.error_models.TimeDerivedRanging`.
 
     Units: ``correlator_time_s`` in s, symbol rates in symbol/s, ``Es/N0`` in dB at
     ``reference_distance_m`` (m), the legs' data power fractions in dB (<= 0).
@@ -258,7 +260,7 @@ class RangingSettings:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DopplerSettings:
     """Two-way Doppler parameters; the fields of
-    :class:`~liaison_cli.measurements.radiometric.DopplerTracking` except the downlink carrier,
+    :class:`~liaison_cli.measurements.error_models.DopplerTracking` except the downlink carrier,
     which is the link's ``downlink.carrier_hz``.
 
     Units: ``count_time_s`` in s, ``uplink_loop_bandwidth_hz`` in Hz, the uplink ``P_C/N0`` in

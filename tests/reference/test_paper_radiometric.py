@@ -14,9 +14,12 @@ import dataclasses
 import numpy as np
 import pytest
 
+from liaison_cli.measurements import error_models as em
 from liaison_cli.measurements import link_budget as lb
 from liaison_cli.measurements import radiometric as rm
-from liaison_cli.measurements.radiometric import LegCombination
+from liaison_cli.measurements.radiometric import (
+    LegCombination,
+)
 
 
 def test_pn_ranging_error_is_2_98_m():
@@ -29,8 +32,8 @@ def test_pn_ranging_error_is_2_98_m():
         downlink_ranging_to_noise_dbhz=25.0,
     )
     assert sigma_m == pytest.approx(2.98, abs=0.005)
-    assert rm.PAPER_PN_RANGING.sigma_range_m() == pytest.approx(2.98, abs=0.005)
-    assert rm.PAPER_PN_RANGING.combination is LegCombination.RSS
+    assert em.PAPER_PN_RANGING.sigma_range_m() == pytest.approx(2.98, abs=0.005)
+    assert em.PAPER_PN_RANGING.combination is LegCombination.RSS
 
 
 def test_time_derived_ranging_error_is_102_44_m():
@@ -45,8 +48,8 @@ def test_time_derived_ranging_error_is_102_44_m():
         downlink_es_n0_db=-1.0,
     )
     assert sigma_m == pytest.approx(102.44, abs=0.005)
-    assert rm.PAPER_TIME_DERIVED_RANGING.sigma_range_m() == pytest.approx(102.44, abs=0.005)
-    up_m, down_m = rm.PAPER_TIME_DERIVED_RANGING.one_way_sigmas_m()
+    assert em.PAPER_TIME_DERIVED_RANGING.sigma_range_m() == pytest.approx(102.44, abs=0.005)
+    up_m, down_m = em.PAPER_TIME_DERIVED_RANGING.one_way_sigmas_m()
     assert (up_m, down_m) == (pytest.approx(131.84, abs=0.005), pytest.approx(60.07, abs=0.005))
 
 
@@ -56,22 +59,22 @@ def test_range_rate_error_is_0_97_mm_s():
     T = 1 s and rho_L = 30.8 dB."""
     sigma_m_s = rm.doppler_range_rate_sigma_m_s(
         downlink_carrier_hz=2200e6,
-        count_time_s=rm.PAPER_DOPPLER_COUNT_TIME_S,
-        downlink_loop_snr_db=rm.PAPER_DOPPLER_DOWNLINK_LOOP_SNR_DB,
+        count_time_s=em.PAPER_DOPPLER_COUNT_TIME_S,
+        downlink_loop_snr_db=em.PAPER_DOPPLER_DOWNLINK_LOOP_SNR_DB,
         uplink_carrier_to_noise_dbhz=25.0,
         uplink_loop_bandwidth_hz=1.0,
         turnaround_ratio=1.0,
     )
     assert sigma_m_s * 1e3 == pytest.approx(0.97, abs=0.005)
-    assert rm.PAPER_DOPPLER.sigma_range_rate_m_s() * 1e3 == pytest.approx(0.97, abs=0.005)
-    assert (rm.PAPER_DOPPLER_COUNT_TIME_S, rm.PAPER_DOPPLER_DOWNLINK_LOOP_SNR_DB) == (1.0, 30.8)
+    assert em.PAPER_DOPPLER.sigma_range_rate_m_s() * 1e3 == pytest.approx(0.97, abs=0.005)
+    assert (em.PAPER_DOPPLER_COUNT_TIME_S, em.PAPER_DOPPLER_DOWNLINK_LOOP_SNR_DB) == (1.0, 30.8)
 
 
 def test_existing_configuration_gives_about_2700_m():
     """Paper section "Simulation setup": "the existing configuration would give 2700 m 1 sigma
     ranging accuracy". Existing uplink: 500 bit/s (Table radioparam, "Data rate"), i.e. 500
     symbol/s uncoded, other values as in the Table: 2719 m with the same RMS rule (2 digits)."""
-    existing = dataclasses.replace(rm.PAPER_TIME_DERIVED_RANGING, uplink_symbol_rate_sps=500.0)
+    existing = dataclasses.replace(em.PAPER_TIME_DERIVED_RANGING, uplink_symbol_rate_sps=500.0)
     assert existing.sigma_range_m() == pytest.approx(2700.0, abs=50.0)
     # The other rules do not round to 2700 m: RSS and uplink-only give 3845 m, half-RSS 1922 m.
     for rule in (LegCombination.RSS, LegCombination.UPLINK, LegCombination.HALF_RSS):
@@ -81,8 +84,8 @@ def test_existing_configuration_gives_about_2700_m():
 
 def test_no_single_rule_reproduces_all_three_values():
     """The Table uses RSS for PN and RMS for time-derived ranging: each rule fails the other."""
-    pn_rms = dataclasses.replace(rm.PAPER_PN_RANGING, combination=LegCombination.RMS)
-    td_rss = dataclasses.replace(rm.PAPER_TIME_DERIVED_RANGING, combination=LegCombination.RSS)
+    pn_rms = dataclasses.replace(em.PAPER_PN_RANGING, combination=LegCombination.RMS)
+    td_rss = dataclasses.replace(em.PAPER_TIME_DERIVED_RANGING, combination=LegCombination.RSS)
     assert pn_rms.sigma_range_m() == pytest.approx(2.107, abs=5e-4)
     assert td_rss.sigma_range_m() == pytest.approx(144.88, abs=5e-3)
 
@@ -118,7 +121,7 @@ def test_sigmas_at_minimum_distance():
     """Distance-following sigmas at 31,000 km (reference scaling from the 89,000 km Table)."""
     d_m = lb.PAPER_MIN_DISTANCE_M
     ratio = d_m / lb.PAPER_MAX_DISTANCE_M
-    assert rm.PAPER_PN_RANGING.sigma_range_m(d_m) == pytest.approx(2.980202 * ratio, rel=1e-6)
-    assert rm.PAPER_TIME_DERIVED_RANGING.sigma_range_m(d_m) == pytest.approx(
+    assert em.PAPER_PN_RANGING.sigma_range_m(d_m) == pytest.approx(2.980202 * ratio, rel=1e-6)
+    assert em.PAPER_TIME_DERIVED_RANGING.sigma_range_m(d_m) == pytest.approx(
         102.442175 * ratio**2, rel=1e-6
     )

@@ -26,7 +26,7 @@ from liaison_cli.campaign.grid import (
 )
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.errors import ScenarioError
-from liaison_cli.results.hdf5 import read_summary, write_campaign
+from liaison_cli.results.campaign_file import read_summary, write_campaign
 from liaison_cli.scenario import load_scenario, load_scenario_text
 from liaison_cli.scenario.assemble import assemble_campaign
 

@@ -13,9 +13,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from liaison_cli import constants
+from liaison_cli.measurements import error_models as em
 from liaison_cli.measurements import link_budget as lb
 from liaison_cli.measurements import radiometric as rm
-from liaison_cli.measurements.radiometric import LegCombination
+from liaison_cli.measurements.radiometric import (
+    LegCombination,
+)
 
 positive_distances_m = st.floats(1.0, 1.0e12)
 positive_frequencies_hz = st.floats(1.0e3, 1.0e12)
@@ -176,7 +179,7 @@ def test_leg_combination_refuses_a_string():
 
 
 def test_combination_is_a_settings_option():
-    rss = rm.PAPER_TIME_DERIVED_RANGING
+    rss = em.PAPER_TIME_DERIVED_RANGING
     half = dataclasses.replace(rss, combination=LegCombination.HALF_RSS)
     up, down = rss.one_way_sigmas_m()
     assert half.sigma_range_m() == pytest.approx(np.hypot(up, down) / 2.0)
@@ -189,24 +192,24 @@ def test_combination_is_a_settings_option():
 
 def test_pn_sigma_is_linear_in_distance():
     distance_m = np.array([1.0, 2.0, 4.0]) * 2.0e7
-    sigma = rm.PAPER_PN_RANGING.sigma_range_m(distance_m)
+    sigma = em.PAPER_PN_RANGING.sigma_range_m(distance_m)
     np.testing.assert_allclose(sigma[1:] / sigma[:-1], 2.0, rtol=1e-12)
 
 
 def test_time_derived_sigma_is_quadratic_in_distance():
     distance_m = np.array([1.0, 2.0, 4.0]) * 2.0e7
-    sigma = rm.PAPER_TIME_DERIVED_RANGING.sigma_range_m(distance_m)
+    sigma = em.PAPER_TIME_DERIVED_RANGING.sigma_range_m(distance_m)
     np.testing.assert_allclose(sigma[1:] / sigma[:-1], 4.0, rtol=1e-12)
 
 
 def test_doppler_sigma_is_linear_in_distance():
     distance_m = np.array([1.0, 2.0, 4.0]) * 2.0e7
-    sigma = rm.PAPER_DOPPLER.sigma_range_rate_m_s(distance_m)
+    sigma = em.PAPER_DOPPLER.sigma_range_rate_m_s(distance_m)
     np.testing.assert_allclose(sigma[1:] / sigma[:-1], 2.0, rtol=1e-12)
 
 
 def test_sigma_at_reference_distance_equals_default():
-    pn = rm.PAPER_PN_RANGING
+    pn = em.PAPER_PN_RANGING
     assert pn.sigma_range_m(pn.reference_distance_m) == pytest.approx(pn.sigma_range_m())
 
 
@@ -218,7 +221,7 @@ def test_reference_scaling_equals_full_budget_with_fixed_power_split():
     up_ref = lb.evaluate_leg(lb.PAPER_UPLINK, d_ref).c_n0_dbhz + fraction_db
     down_ref = lb.evaluate_leg(lb.PAPER_DOWNLINK, d_ref).c_n0_dbhz + fraction_db
     pn = dataclasses.replace(
-        rm.PAPER_PN_RANGING,
+        em.PAPER_PN_RANGING,
         uplink_ranging_to_noise_dbhz=float(up_ref),
         downlink_ranging_to_noise_dbhz=float(down_ref),
     )
@@ -290,7 +293,7 @@ def test_chip_mismatch_bias_formula_and_default_time():
         chip_rate_offset_hz=1.0, chip_rate_hz=2.0e6, integration_time_s=2.0
     )
     assert bias == pytest.approx(constants.SPEED_OF_LIGHT_M_S * 2.0 / 8.0e6)
-    pn = dataclasses.replace(rm.PAPER_PN_RANGING, chip_rate_offset_hz=1.0, loop_bandwidth_hz=0.5)
+    pn = dataclasses.replace(em.PAPER_PN_RANGING, chip_rate_offset_hz=1.0, loop_bandwidth_hz=0.5)
     assert pn.chip_mismatch_bias_m() == pytest.approx(bias)
 
 
@@ -341,9 +344,9 @@ def test_radiometric_models_refuse_bad_inputs():
             symbol_rate_sps=0.0, correlator_time_s=0.5, es_n0_db=-1.0
         )
     with pytest.raises(ValueError, match="downlink_carrier_hz"):
-        dataclasses.replace(rm.PAPER_DOPPLER, downlink_carrier_hz=-2.2e9)
+        dataclasses.replace(em.PAPER_DOPPLER, downlink_carrier_hz=-2.2e9)
     with pytest.raises(ValueError, match="distance_m"):
-        rm.PAPER_PN_RANGING.sigma_range_m(-89.0e6)
+        em.PAPER_PN_RANGING.sigma_range_m(-89.0e6)
     with pytest.raises(ValueError, match="power_fraction_db"):
         rm.component_to_noise_dbhz(40.0, power_fraction_db=3.0)
     with pytest.raises(ValueError, match="axial ratios"):

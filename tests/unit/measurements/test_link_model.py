@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from liaison_cli.measurements import link_budget, radiometric
+from liaison_cli.measurements import error_models, link_budget
 from liaison_cli.measurements.link_model import (
     Crosslink,
     NoiseDistance,
@@ -25,9 +25,9 @@ PAPER_LINK = Crosslink(
     uplink=link_budget.PAPER_UPLINK,
     downlink=link_budget.PAPER_DOWNLINK,
     ranging_method=RangingMethod.PN,
-    pn_ranging=radiometric.PAPER_PN_RANGING,
-    time_derived_ranging=radiometric.PAPER_TIME_DERIVED_RANGING,
-    doppler=radiometric.PAPER_DOPPLER,
+    pn_ranging=error_models.PAPER_PN_RANGING,
+    time_derived_ranging=error_models.PAPER_TIME_DERIVED_RANGING,
+    doppler=error_models.PAPER_DOPPLER,
 )
 
 
@@ -55,7 +55,7 @@ def test_evaluation_broadcasts_over_distances():
 
 def test_chosen_method_feeds_the_range_sigma():
     link = dataclasses.replace(PAPER_LINK, ranging_method=RangingMethod.TIME_DERIVED)
-    assert link.ranging is radiometric.PAPER_TIME_DERIVED_RANGING
+    assert link.ranging is error_models.PAPER_TIME_DERIVED_RANGING
     assert link.sigma_range_m(89_000e3) == pytest.approx(102.44, abs=0.005)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from liaison_cli.errors import InputError
-from liaison_cli.measurements import link_budget, radiometric
+from liaison_cli.measurements import error_models, link_budget
 from liaison_cli.measurements.link_model import (
     NOISE_AGREEMENT_DB,
     Crosslink,
@@ -23,6 +23,7 @@ from liaison_cli.measurements.link_model import (
     evaluate_link,
     noise_disagreements,
 )
+from liaison_cli.measurements.observables import Observable
 
 C = 299_792_458.0
 K_BOLTZMANN = 1.380649e-23
@@ -35,10 +36,10 @@ REFERENCE_LINK = Crosslink(
     uplink=link_budget.PAPER_UPLINK,
     downlink=link_budget.PAPER_DOWNLINK,
     ranging_method=RangingMethod.PN,
-    pn_ranging=radiometric.PAPER_PN_RANGING,
-    time_derived_ranging=radiometric.PAPER_TIME_DERIVED_RANGING,
-    doppler=radiometric.PAPER_DOPPLER,
-    measurements=("range", "range_rate"),
+    pn_ranging=error_models.PAPER_PN_RANGING,
+    time_derived_ranging=error_models.PAPER_TIME_DERIVED_RANGING,
+    doppler=error_models.PAPER_DOPPLER,
+    measurements=(Observable.RANGE, Observable.RANGE_RATE),
 )
 BUDGET_LINK = dataclasses.replace(REFERENCE_LINK, noise_from=NoiseSource.BUDGET)
 
@@ -152,7 +153,7 @@ def test_only_the_models_that_feed_the_measurements_are_checked():
     """A PN range-only link is not refused for its (unused) time-derived or Doppler SNRs, a
     given sigma needs no SNR, and a budget link has no reference to disagree with."""
     louder = _louder(REFERENCE_LINK, 3.0, legs=("uplink",))
-    range_only = dataclasses.replace(louder, measurements=("range",))
+    range_only = dataclasses.replace(louder, measurements=(Observable.RANGE,))
     assert [m.block for m in noise_disagreements(range_only)] == ["ranging.pn"]
     given = dataclasses.replace(range_only, given_sigma_range_m=3.0)
     assert noise_disagreements(given) == ()
@@ -170,7 +171,7 @@ def test_papers_time_derived_uplink_needs_0_82_db_more_than_its_budget():
     """Es/N0 = -1 dB at 2700 symbol/s is a data density of 33.31 dB-Hz; the 3 dBW uplink
     gives 32.49 dB-Hz with all its power in the data (docs/design/link-budget.md)."""
     td = dataclasses.replace(
-        REFERENCE_LINK, ranging_method=RangingMethod.TIME_DERIVED, measurements=("range",)
+        REFERENCE_LINK, ranging_method=RangingMethod.TIME_DERIVED, measurements=(Observable.RANGE,)
     )
     (miss,) = noise_disagreements(td)
     assert miss.term.key == "uplink_es_n0_db" and miss.term.power_fraction_db == 0.0
@@ -199,4 +200,4 @@ def test_budget_noise_needs_a_budget_and_fractions_are_shares():
             given_sigma_range_rate_m_s=1e-3,
         )
     with pytest.raises(InputError, match="<= 0 dB"):
-        dataclasses.replace(radiometric.PAPER_PN_RANGING, uplink_power_fraction_db=0.5)
+        dataclasses.replace(error_models.PAPER_PN_RANGING, uplink_power_fraction_db=0.5)

@@ -9,10 +9,12 @@ import pytest
 
 from liaison_cli.errors import ScenarioError
 from liaison_cli.frames import Primary
-from liaison_cli.measurements import link_budget, radiometric
+from liaison_cli.measurements import error_models, link_budget
 from liaison_cli.measurements.link_model import NoiseDistance, RangingMethod
 from liaison_cli.measurements.observables import Observable
-from liaison_cli.measurements.radiometric import LegCombination
+from liaison_cli.measurements.radiometric import (
+    LegCombination,
+)
 from liaison_cli.scenario import assemble, load_default_scenario, load_scenario, load_scenario_text
 
 REPO = Path(__file__).resolve().parents[3]
@@ -124,9 +126,9 @@ def test_paper_scenarios_differ_from_the_baseline_only_where_they_say():
 def test_omitted_blocks_default_to_the_paper_presets():
     (link,) = assemble(load_scenario_text(_link())).links
     assert link.name == "LPF-LUMIO"  # "<initiator>-<transponder>"
-    assert link.pn_ranging == radiometric.PAPER_PN_RANGING
-    assert link.time_derived_ranging == radiometric.PAPER_TIME_DERIVED_RANGING
-    assert link.doppler == radiometric.PAPER_DOPPLER
+    assert link.pn_ranging == error_models.PAPER_PN_RANGING
+    assert link.time_derived_ranging == error_models.PAPER_TIME_DERIVED_RANGING
+    assert link.doppler == error_models.PAPER_DOPPLER
     assert link.uplink == link_budget.PAPER_UPLINK
     assert link.downlink == link_budget.PAPER_DOWNLINK
 
