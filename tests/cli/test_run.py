@@ -193,20 +193,38 @@ def test_divergence_is_flagged_and_the_campaign_goes_on(tmp_path):
 
 
 def test_killed_run_leaves_no_partial_results_file(tmp_path):
-    """SIGINT during the campaign (200 runs of 14 days take well over the 3 s we wait): no file
-    under the output name and no temporary left."""
+    """SIGINT during the campaign's filter stage (200 runs of 14 days take well over a second
+    there): no file under the output name and no temporary left.
+
+    The signal is sent once the run reports its filter stage on stderr, not after a fixed
+    sleep: on a loaded machine, or with the numba kernels still compiling (a fresh editable
+    install), a fixed 3 s could land before the campaign or inside a compilation that does
+    not return for a minute."""
     out = tmp_path / "killed.h5"
     path = short(tmp_path, hours=14 * 24.0, runs=200)
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.Popen(
         [sys.executable, "-m", "liaison_cli", "run", str(path), "-o", str(out), "--no-plots"],
         env=env,
-        stdout=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
+        text=True,
     )
-    time.sleep(3.0)
-    proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=60)
+    seen = []
+    try:
+        deadline = time.monotonic() + 600.0
+        for line in proc.stderr:  # one line per stage off a terminal
+            seen.append(line)
+            if ": filter" in line or time.monotonic() > deadline:
+                break
+        assert any(": filter" in line for line in seen), "".join(seen)
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode != 0
     assert list(tmp_path.glob("killed*")) == []
 

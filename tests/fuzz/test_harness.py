@@ -33,9 +33,12 @@ def quick_worker():
 
 @pytest.mark.parametrize("kind", ["hang", "hang_c"])
 def test_a_hang_is_a_timeout_with_its_place(quick_worker, kind):
+    # The hang never ends by itself, so returning at all shows the kill works; the bound only
+    # says "a small multiple of the 2 s limit", loose enough for a loaded 2-core machine (a
+    # 6 s bound failed at load 9 there: stack dump, kill and reap took 4 s). Not a timing test.
     t0 = time.monotonic()
     case = quick_worker.evaluate(MINIMAL, selftest=kind)
-    assert case.status == "timeout" and time.monotonic() - t0 < 6.0
+    assert case.status == "timeout" and time.monotonic() - t0 < 30.0
     verdict = harness.check_validate(case, time_limit_s=2.0)
     assert not verdict.ok and verdict.classes == ["timeout"]
     where = {"hang": "worker.py:_selftest", "hang_c": "re/__init__.py:match"}[kind]
