@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from liaison_cli.analysis.accumulate import EfficiencyAccumulator
 from liaison_cli.analysis.observability import ObservationArc
 from liaison_cli.analysis.statistics import arc_rms
 from liaison_cli.errors import InputError
@@ -357,10 +358,11 @@ class FilterEfficiency:
     velocity_bound_after_m_s: float
 
 
-def _ratio(errors: np.ndarray, bound: float) -> tuple[float, float]:
-    """Return ``sqrt(mean_i a_i) / bound`` and its standard error, ``a_i`` = run ``i``'s mean
-    of ``|e|^2`` over the epochs given; runs with NaN (diverged) are left out."""
-    a = np.mean(np.sum(errors**2, axis=-1), axis=-1)
+def _ratio(mean_square: np.ndarray, bound: float) -> tuple[float, float]:
+    """Return ``sqrt(mean_i a_i) / bound`` and its standard error, ``a_i = mean_square[i]``
+    run ``i``'s mean of ``|e|^2`` over the statistics arc; runs with NaN (diverged) are left
+    out."""
+    a = np.asarray(mean_square, dtype=float)
     a = a[np.isfinite(a)]
     if a.size == 0 or not bound > 0:
         return float("nan"), float("nan")
@@ -389,17 +391,34 @@ def filter_efficiency(
         ``(T,)`` ``sqrt(trace)`` of the spacecraft's CRLB position and velocity blocks.
     after_s
         Start of the statistics arc, s.
+
+    Notes
+    -----
+    The same as :func:`summarise_efficiency` of an EfficiencyAccumulator (analysis/
+    accumulate.py) fed with these runs in any chunks.
     """
-    after = np.asarray(t_s) >= after_s
+    acc = EfficiencyAccumulator(t_s, after_s).add(errors)
+    return summarise_efficiency(acc, position_bound_m, velocity_bound_m_s)
+
+
+def summarise_efficiency(
+    acc: EfficiencyAccumulator, position_bound_m: np.ndarray, velocity_bound_m_s: np.ndarray
+) -> FilterEfficiency:
+    """Return the filter efficiency of one spacecraft from its accumulated runs.
+
+    Parameters
+    ----------
+    acc
+        Each run's mean squared error after ``acc.after_s`` (m^2, m^2/s^2).
+    position_bound_m, velocity_bound_m_s
+        ``(T,)`` ``sqrt(trace)`` of the spacecraft's CRLB position and velocity blocks, at the
+        epochs ``acc.t_s``.
+    """
+    after = acc.t_s >= acc.after_s
     pos_bound = arc_rms(position_bound_m, after)
     vel_bound = arc_rms(velocity_bound_m_s, after)
-    # increasing epochs: "after" is a suffix, and a slice is a view (a year of 25 runs: no
-    # 600 MB copy)
-    first = int(np.argmax(after)) if after.any() else after.size
-    suffix = bool(np.all(after[first:]))
-    e = np.asarray(errors, dtype=float)[:, slice(first, None) if suffix else after]
-    pos, pos_se = _ratio(e[..., :3], pos_bound)
-    vel, vel_se = _ratio(e[..., 3:], vel_bound)
+    pos, pos_se = _ratio(acc.position.values(), pos_bound)
+    vel, vel_se = _ratio(acc.velocity.values(), vel_bound)
     return FilterEfficiency(
         position=pos,
         velocity=vel,

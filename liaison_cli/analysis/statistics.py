@@ -26,6 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from liaison_cli.analysis.accumulate import (
+    ConsistencyAccumulator,
+    RmsOverRuns,
+    SpacecraftAccumulator,
+)
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SpacecraftSummary:
@@ -71,8 +77,13 @@ def _nanmean(a: np.ndarray, axis=None) -> np.ndarray:
 
 def rms_over_runs(values: np.ndarray) -> np.ndarray:
     """Return ``sqrt(mean over runs of sum over the last axis of values^2)``: ``(runs, T, c)`` ->
-    ``(T,)``, ignoring NaN runs (diverged)."""
-    return np.sqrt(_nanmean(np.sum(np.asarray(values) ** 2, axis=-1), axis=0))
+    ``(T,)``, ignoring NaN runs (diverged).
+
+    The runs are added one after the other (analysis/accumulate.RmsOverRuns, the same code
+    as a campaign streamed in chunks of runs).
+    """
+    values = np.asarray(values)
+    return RmsOverRuns(values.shape[1:-1]).add(values).series()
 
 
 def arc_rms(per_epoch: np.ndarray, mask: np.ndarray | None = None) -> float:
@@ -109,15 +120,24 @@ def spacecraft_summary(
 ) -> tuple[SpacecraftSummary, dict[str, np.ndarray]]:
     """Return the summary of one spacecraft and its per-epoch series.
 
-    ``errors`` and ``sigmas`` are ``(runs, T, 6)`` (m, m/s) for that spacecraft.
+    ``errors`` and ``sigmas`` are ``(runs, T, 6)`` (m, m/s) for that spacecraft; ``t_s``
+    ``(T,)`` s; ``requirement`` ``(position_m, velocity_m_s)`` or None. The same as
+    :func:`summarise_spacecraft` of an accumulator fed with these runs in any chunks.
     """
-    series = {
-        "position_rms_m": rms_over_runs(errors[..., :3]),
-        "velocity_rms_m_s": rms_over_runs(errors[..., 3:]),
-        "position_sigma_rms_m": rms_over_runs(sigmas[..., :3]),
-        "velocity_sigma_rms_m_s": rms_over_runs(sigmas[..., 3:]),
-    }
-    after = t_s >= after_s
+    acc = SpacecraftAccumulator(t_s, after_s).add(errors, sigmas)
+    return summarise_spacecraft(acc, requirement)
+
+
+def summarise_spacecraft(
+    acc: SpacecraftAccumulator, requirement: tuple[float, float] | None
+) -> tuple[SpacecraftSummary, dict[str, np.ndarray]]:
+    """Return the summary of one spacecraft and its per-epoch series from its accumulated runs.
+
+    ``requirement`` is ``(position_m, velocity_m_s)``, or None when none applies.
+    """
+    series = acc.series()
+    t_s = acc.t_s
+    after = t_s >= acc.after_s
     if requirement is None:
         t_req, meets = float("nan"), None
     else:
@@ -186,39 +206,47 @@ def consistency_summary(
 ) -> tuple[ConsistencySummary, dict[str, np.ndarray]]:
     """Return NEES/NIS means after ``after_s`` with their 95 % bounds, and per-epoch series.
 
-    ``nees`` is ``(runs, T)``; ``nis`` ``(runs, K, m)``. Only the runs in ``ok_runs``
-    ``(runs,)`` bool are used (the runs whose status is ok); by default those whose NEES is
-    finite at every epoch (a failed run is NaN from its failure on). Within the runs used, an
-    undefined (NaN) NEES at some epochs is left out of the means and counted
-    (``nees_undefined_fraction``).
+    ``nees`` is ``(runs, T)``; ``nis`` ``(runs, K, m)``; ``t_s`` ``(T,)`` and
+    ``measurement_t_s`` ``(K,)`` s. Only the runs in ``ok_runs`` ``(runs,)`` bool are used (the
+    runs whose status is ok); by default those whose NEES is finite at every epoch (a failed
+    run is NaN from its failure on). Within the runs used, an undefined (NaN) NEES at some
+    epochs is left out of the means and counted (``nees_undefined_fraction``). The same as
+    :func:`summarise_consistency` of an accumulator fed with these runs in any chunks.
     """
-    ok = np.all(np.isfinite(nees), axis=1) if ok_runs is None else np.asarray(ok_runs, bool)
-    n_ok = int(ok.sum())
-    with np.errstate(invalid="ignore"):
-        nees_k = _nanmean(nees[ok], axis=0) if n_ok else np.full(nees.shape[1], np.nan)
-        nis_runs = nis[ok].reshape(n_ok, nis.shape[1], -1) if n_ok else nis[:0]
-        # average over runs and over the measurements present at each epoch
-        count = np.sum(np.isfinite(nis_runs), axis=(0, 2))
-        nis_k = np.where(count > 0, np.nansum(nis_runs, axis=(0, 2)) / np.maximum(count, 1), np.nan)
-    after, after_m = t_s >= after_s, measurement_t_s >= after_s
-    nees_after = nees[ok][:, after]
-    undefined = float(np.mean(np.isnan(nees_after))) if nees_after.size else 0.0
+    ok = None if ok_runs is None else np.asarray(ok_runs, bool)
+    acc = ConsistencyAccumulator(t_s, measurement_t_s, n_states, after_s).add(nees, nis, ok)
+    return summarise_consistency(acc)
+
+
+def summarise_consistency(
+    acc: ConsistencyAccumulator,
+) -> tuple[ConsistencySummary, dict[str, np.ndarray]]:
+    """Return NEES/NIS means after ``after_s`` with their 95 % bounds, and the per-epoch run
+    averages ``nees_mean`` ``(T,)`` and ``nis_mean`` ``(K,)``, from the accumulated ok runs."""
+    n_ok = acc.n_ok
+    nees_k = acc.nees.mean()
+    # average over runs and over the measurements present at each epoch
+    count = acc.nis.count
+    nis_k = acc.nis.mean()
+    after, after_m = acc.after, acc.measurement_after
+    n_undefined, n_after_values = acc.undefined_after()
+    undefined = n_undefined / n_after_values if n_after_values else 0.0
     nees_mean = float(_nanmean(nees_k[after])) if after.any() else float("nan")
     nis_mean = float(_nanmean(nis_k[after_m])) if after_m.any() else float("nan")
-    nees_bounds = chi2_mean_bounds(n_states, max(n_ok, 1))
+    nees_bounds = chi2_mean_bounds(acc.n_states, max(n_ok, 1))
     samples = max(int(np.round(_nanmean(count[after_m]))) if after_m.any() else 1, 1)
     nis_bounds = chi2_mean_bounds(1, samples)  # runs x measurements averaged per epoch
     summary = ConsistencySummary(
         nees_mean=nees_mean,
         nees_bounds=nees_bounds,
-        nees_dof=n_states,
+        nees_dof=acc.n_states,
         nis_mean=nis_mean,
         nis_bounds=nis_bounds,
         nees_inside=bool(nees_bounds[0] <= nees_mean <= nees_bounds[1]),
         nis_inside=bool(nis_bounds[0] <= nis_mean <= nis_bounds[1]),
         nees_fraction_inside=_fraction_inside(nees_k[after], nees_bounds),
         nis_fraction_inside=_fraction_inside(nis_k[after_m], nis_bounds),
-        nees_undefined_fraction=undefined,
+        nees_undefined_fraction=float(undefined),
     )
     return summary, {"nees_mean": nees_k, "nis_mean": nis_k}
 
