@@ -55,6 +55,26 @@ def _nbytes(*arrays: np.ndarray) -> int:
     return int(sum(a.nbytes for a in arrays))
 
 
+def sum_over_components(squares: np.ndarray) -> np.ndarray:
+    """Return ``(...)`` the sum over the last axis of ``(..., c)`` values, as ``np.sum(.,
+    axis=-1)`` rounds it: for ``c < 8`` numpy adds the components one after the other, which
+    is done here column by column (twice as fast on ``(runs, T, 3)`` blocks of a wider array);
+    from 8 on numpy's own (pairwise) sum."""
+    squares = np.asarray(squares)
+    c = squares.shape[-1]
+    if c >= 8 or c == 0:
+        return np.sum(squares, axis=-1)
+    out = squares[..., 0].astype(float, copy=True)
+    for j in range(1, c):
+        out += squares[..., j]
+    return out
+
+
+def sum_of_squares(values: np.ndarray) -> np.ndarray:
+    """Return ``(...)`` ``sum over the last axis of values^2`` of ``(..., c)`` values."""
+    return sum_over_components(np.square(np.asarray(values, dtype=float)))
+
+
 class RunMean:
     """Per-epoch mean over runs of per-run values, leaving out NaN (``np.nanmean(., axis=0)``).
 
@@ -121,7 +141,12 @@ class RmsOverRuns:
     def add(self, values: np.ndarray) -> RmsOverRuns:
         """Add ``(runs, *shape, components)`` values of consecutive runs (any unit; the series
         has it); returns self."""
-        self._mean.add(np.sum(np.asarray(values) ** 2, axis=-1))
+        return self.add_sum_of_squares(sum_of_squares(values))
+
+    def add_sum_of_squares(self, sums: np.ndarray) -> RmsOverRuns:
+        """Add ``(runs, *shape)`` per-run sums over the components of the squared values
+        (:func:`sum_of_squares`, computed once when several statistics share them)."""
+        self._mean.add(sums)
         return self
 
     def series(self) -> np.ndarray:
@@ -215,7 +240,7 @@ def _check_ok(ok: np.ndarray | None, n_runs: int) -> np.ndarray | None:
 
 
 #: (series name, values: "errors" or "sigmas", component slice) of SpacecraftAccumulator
-_SPACECRAFT_SERIES = (
+_SERIES = (
     ("position_rms_m", "errors", slice(0, 3)),
     ("velocity_rms_m_s", "errors", slice(3, 6)),
     ("position_sigma_rms_m", "sigmas", slice(0, 3)),
@@ -240,7 +265,7 @@ class SpacecraftAccumulator:
     def __init__(self, t_s: np.ndarray, after_s: float):
         self.t_s = _check_epochs(t_s, "t_s")
         self.after_s = float(after_s)
-        self._rms = {name: RmsOverRuns((self.t_s.size,)) for name, _, _ in _SPACECRAFT_SERIES}
+        self._rms = {name: RmsOverRuns((self.t_s.size,)) for name, _, _ in _SERIES}
 
     def add(self, errors: np.ndarray, sigmas: np.ndarray) -> SpacecraftAccumulator:
         """Add ``(runs, T, 6)`` estimate errors and filter 1-sigma (m, m/s) of consecutive
@@ -257,8 +282,22 @@ class SpacecraftAccumulator:
                 f"errors hold {given['errors'].shape[0]} runs, sigmas "
                 f"{given['sigmas'].shape[0]}; give both for the same runs"
             )
-        for name, what, components in _SPACECRAFT_SERIES:
-            self._rms[name].add(given[what][..., components])
+        return self.add_sums(
+            *(sum_of_squares(given[what][..., components]) for _, what, components in _SERIES)
+        )
+
+    def add_sums(
+        self,
+        position: np.ndarray,
+        velocity: np.ndarray,
+        position_sigma: np.ndarray,
+        velocity_sigma: np.ndarray,
+    ) -> SpacecraftAccumulator:
+        """Add ``(runs, T)`` per-run sums over x, y, z of the squared position and velocity
+        errors and sigmas (m^2, m^2/s^2; :func:`sum_of_squares`); returns self."""
+        sums = (position, velocity, position_sigma, velocity_sigma)
+        for (name, _, _), values in zip(_SERIES, sums, strict=True):
+            self._rms[name].add_sum_of_squares(values)
         return self
 
     def series(self) -> dict[str, np.ndarray]:
@@ -375,11 +414,23 @@ class EfficiencyAccumulator:
                 f"errors of one spacecraft must be (runs, {self.t_s.size}, 6) in m and m/s, "
                 f"got {e.shape}"
             )
-        ok = _check_ok(ok, e.shape[0])
-        e = e if ok is None or ok.all() else e[ok]
-        e = e[:, self._select]
-        self.position.extend(_mean_square(e[..., :3]))
-        self.velocity.extend(_mean_square(e[..., 3:]))
+        return self.add_sums(sum_of_squares(e[..., :3]), sum_of_squares(e[..., 3:]), ok)
+
+    def add_sums(
+        self, position: np.ndarray, velocity: np.ndarray, ok: np.ndarray | None = None
+    ) -> EfficiencyAccumulator:
+        """Add ``(runs, T)`` per-run sums over x, y, z of the squared position and velocity
+        errors (m^2, m^2/s^2; :func:`sum_of_squares`), keeping the runs in ``ok``; returns
+        self."""
+        ok = _check_ok(ok, np.shape(position)[0])
+        for scalars, sums in ((self.position, position), (self.velocity, velocity)):
+            sums = np.asarray(sums, dtype=float)
+            if sums.ndim != 2 or sums.shape[1] != self.t_s.size:
+                raise InputError(
+                    f"sums of squares of shape {sums.shape}, expected (runs, {self.t_s.size})"
+                )
+            sums = sums if ok is None or ok.all() else sums[ok]
+            scalars.extend(np.mean(sums[:, self._select], axis=-1))
         return self
 
     @property
@@ -387,9 +438,10 @@ class EfficiencyAccumulator:
         return self.position.nbytes + self.velocity.nbytes
 
 
-def _mean_square(errors: np.ndarray) -> np.ndarray:
-    """``(runs,)``: each run's mean over epochs of the sum over components of ``e^2``."""
-    return np.mean(np.sum(errors**2, axis=-1), axis=-1)
+#: Runs squared and summed together inside CampaignAccumulator.add (measured on the paper
+#: baseline, 20,161 epochs x 12 states: 2 ms a run in passes of 1 to 4 runs, 6 ms in one
+#: pass of 100 runs, which also doubles the chunk in temporaries).
+_RUNS_PER_PASS = 4
 
 
 class CampaignAccumulator:
@@ -510,15 +562,25 @@ class CampaignAccumulator:
             )
         ok = _check_ok(ok, errors.shape[0])
         self.consistency.add(nees, nis, ok)
-        for s in range(self.n_spacecraft):
-            block = slice(6 * s, 6 * s + 6)
-            self.spacecraft[s].add(errors[..., block], sigmas[..., block])
-            self.efficiency[s].add(errors[..., block], ok)
-        for p, rms in enumerate(self.parameters):
-            j = 6 * self.n_spacecraft + p
-            rms.add(errors[..., j : j + 1])
+        # a few runs at a time (the results do not depend on it): the squares stay in cache
+        # and the temporaries are a few runs' worth, whatever the chunk
+        for lo in range(0, errors.shape[0], _RUNS_PER_PASS):
+            hi = lo + _RUNS_PER_PASS
+            self._add_states(errors[lo:hi], sigmas[lo:hi], None if ok is None else ok[lo:hi])
         self.n_runs += errors.shape[0]
         return self
+
+    def _add_states(self, errors: np.ndarray, sigmas: np.ndarray, ok: np.ndarray | None):
+        """Feed the state statistics: squared once, summed over x, y, z per block."""
+        e2 = np.square(np.asarray(errors, dtype=float))
+        s2 = np.square(np.asarray(sigmas, dtype=float))
+        for s in range(self.n_spacecraft):
+            pos, vel = (sum_over_components(e2[..., j : j + 3]) for j in (6 * s, 6 * s + 3))
+            pos_sig, vel_sig = (sum_over_components(s2[..., j : j + 3]) for j in (6 * s, 6 * s + 3))
+            self.spacecraft[s].add_sums(pos, vel, pos_sig, vel_sig)
+            self.efficiency[s].add_sums(pos, vel, ok)
+        for p, rms in enumerate(self.parameters):
+            rms.add_sum_of_squares(e2[..., 6 * self.n_spacecraft + p])
 
     @property
     def nbytes(self) -> int:
