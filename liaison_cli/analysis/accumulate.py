@@ -16,27 +16,38 @@ when the reduced axis is the inner one, and in any case in a different order. Re
 within one run (over the ``x, y, z`` components, the measurements of one epoch, the epochs
 after ``after_s`` of one run) do not depend on the chunk. Counts are integers (exact).
 
-Use from ``campaign/monte_carlo.py run_campaign`` (its names today), where each chunk of runs
-``lo:hi`` has just come out of the filter kernel::
+Use from ``campaign/monte_carlo.py run_campaign`` (its names today). The chunk's outputs may be
+slices of today's full arrays or, once the campaign streams, buffers of one chunk reused::
+
+    from liaison_cli.analysis import statistics
+    from liaison_cli.analysis.accumulate import CampaignAccumulator
+    from liaison_cli.analysis.crlb import summarise_efficiency
 
     acc = CampaignAccumulator(
-        t_s=inp.t_all,                      # (K + 1,) s
-        measurement_t_s=inp.t_meas,         # (K,) s
+        inp.t_all,                          # (K + 1,) s
+        inp.t_meas,                         # (K,) s
         after_s=setup.after_day * 86400.0,
         n_spacecraft=len(setup.spacecraft),
         n_states=n,                         # 6 per spacecraft, then the estimated parameters
     )
     for lo in range(0, n_runs, chunk):
-        ...  # run_filter into err, sig, nis, nees, status of this chunk
-        acc.add(err, sig, nees, nis, ok=status == STATUS_OK, first_run=lo)
-    # then (analysis/statistics.py, analysis/crlb.py):
-    per_sc[name], series = statistics.summarise_spacecraft(acc.spacecraft[s], requirement)
-    consistency, series = statistics.summarise_consistency(acc.consistency)
-    bias_rms[name] = statistics.arc_rms(acc.parameters[p].series(), acc.after)
+        hi = min(lo + chunk, n_runs)
+        batch_filter.run_filter(...)        # err, sig, resid, nis, nees, status of lo:hi
+        acc.add(err[lo:hi], sig[lo:hi], nees[lo:hi], nis[lo:hi],
+                ok=status[lo:hi] == STATUS_OK, first_run=lo)
+    # then, in summarise (crlb = campaign_crlb(setup, inp)):
     position_bound, velocity_bound = crlb.spacecraft_bounds(len(setup.spacecraft))
-    efficiency[name] = summarise_efficiency(
-        acc.efficiency[s], position_bound[s], velocity_bound[s]
-    )
+    for s, name in enumerate(setup.spacecraft):
+        per_sc[name], _ = statistics.summarise_spacecraft(acc.spacecraft[s], req)
+        efficiency[name] = summarise_efficiency(
+            acc.efficiency[s], position_bound[s], velocity_bound[s]
+        )
+    consistency, _ = statistics.summarise_consistency(acc.consistency)
+    bias_rms = {name: statistics.arc_rms(acc.parameters[p].series(), acc.after)
+                for p, name in enumerate(inp.param_names)}
+
+tests/unit/analysis/test_accumulate.py (``_streamed_summary``) does exactly this and checks
+it against ``summarise`` on the full arrays.
 
 Which runs count: the RMS series of errors and sigmas use every run, leaving out NaN values
 (a failed run is NaN from its failure on); NEES, NIS and the filter efficiency use the runs

@@ -16,6 +16,12 @@ Definitions (``e`` errors, ``s`` filter 1-sigma, ``i`` run, ``k`` epoch, OK runs
   epochs whose run average lies inside them;
 * time to requirement: the first epoch from which the position and velocity RMS stay at or
   below the requirement until the end.
+
+Every sum over runs is computed by the accumulators of analysis/accumulate.py, run after run:
+the functions here on full arrays (``rms_over_runs``, ``spacecraft_summary``,
+``consistency_summary``) feed them as one chunk, and ``summarise_spacecraft`` /
+``summarise_consistency`` finish accumulators fed chunk by chunk by a streamed campaign, so
+both give the same numbers bit for bit (docs/design/statistics.md, "Streaming").
 """
 
 from __future__ import annotations

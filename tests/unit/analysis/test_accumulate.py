@@ -27,6 +27,8 @@ from liaison_cli.analysis.accumulate import (
     MeasurementMean,
     RunMean,
     SpacecraftAccumulator,
+    sum_of_squares,
+    sum_over_components,
 )
 from liaison_cli.analysis.crlb import filter_efficiency, summarise_efficiency
 from liaison_cli.campaign.monte_carlo import (
@@ -183,6 +185,18 @@ def test_numpy_sums_outer_axis_rows_one_after_the_other(n_runs, T):
     if n_runs == 1000:
         by_chunk = sum(x[lo : lo + 100].sum(axis=0) for lo in range(0, n_runs, 100))
         assert not _same(np.sum(x, axis=0), by_chunk)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), c=st.integers(1, 20), wide=st.integers(0, 6))
+def test_sum_over_components_rounds_as_numpy_sum(seed, c, wide):
+    """Column by column below 8 components, numpy's own sum from 8 on: the rounding of
+    ``np.sum(v**2, axis=-1)`` either way, also on a block of a wider array."""
+    rng = np.random.default_rng(seed)
+    full = rng.standard_normal((3, 17, c + wide)) * 10.0 ** rng.uniform(-8, 8, c + wide)
+    v = full[..., wide:]
+    assert _same(sum_of_squares(v), np.sum(v**2, axis=-1))
+    assert _same(sum_over_components(v**2), np.sum(v**2, axis=-1))
 
 
 # ---------------------------------------------------------------------------------------------
