@@ -1,6 +1,8 @@
 """Campaign statistics, defined once (docs/design/statistics.md).
 
-Definitions (``e`` errors, ``s`` filter 1-sigma, ``i`` run, ``k`` epoch, OK runs only):
+Definitions (``e`` errors, ``s`` filter 1-sigma, ``i`` run, ``k`` epoch; RMS series over the runs
+with a value at ``k``, a failed run being NaN from its failure on; NEES, NIS and efficiency
+over the ok runs):
 
 * per-epoch 3-D RMS over runs (paper eq. "montecarlo", summed over the x, y, z components):
   ``rms_k = sqrt(mean_i sum_xyz e_{i,k}^2)``; the same for velocity, and for the sigmas
