@@ -209,6 +209,9 @@ def test_killed_run_leaves_no_partial_results_file(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # a shell's background job (`pytest &`, nohup) ignores SIGINT, and the child would
+        # inherit that: the run would finish and exit 0
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     seen = []
     try:
