@@ -183,7 +183,6 @@ MAX_PARAMETERS = 16
 #: Modules over MAX_MODULE_LINES on main at 342f864, as issue 11 began (relative path ->
 #: lines); issue 11 splits them. An entry may only shrink, and goes when its module fits.
 MODULE_LINES_ALLOWLIST = {
-    "analysis/observability.py": 776,  # issue 11
     "campaign/monte_carlo.py": 941,  # issue 11
 }
 

@@ -25,7 +25,9 @@ import numba
 import numpy as np
 
 from liaison_cli.analysis.accumulate import EfficiencyAccumulator
-from liaison_cli.analysis.observability import ObservationArc
+from liaison_cli.analysis.arc import (
+    ObservationArc,
+)
 from liaison_cli.analysis.statistics import arc_rms
 from liaison_cli.errors import InputError
 

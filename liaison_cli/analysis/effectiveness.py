@@ -21,8 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from liaison_cli.analysis.arc import (
+    ObservationArc,
+)
 from liaison_cli.analysis.crlb import CrlbResult, augmented_partials, block_transitions
-from liaison_cli.analysis.observability import ObservationArc
 from liaison_cli.errors import InputError
 
 

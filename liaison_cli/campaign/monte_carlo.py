@@ -20,13 +20,16 @@ import numba
 import numpy as np
 
 from liaison_cli.analysis import statistics
+from liaison_cli.analysis.arc import (
+    ObservationArc,
+    linearise_along_truth,
+)
 from liaison_cli.analysis.crlb import (
     CrlbResult,
     FilterEfficiency,
     filter_efficiency,
     posterior_crlb,
 )
-from liaison_cli.analysis.observability import ObservationArc, linearise_along_truth
 from liaison_cli.campaign.grid import MeasurementGrid, build_grid
 from liaison_cli.campaign.regions import describe_regions, region_warnings
 from liaison_cli.campaign.result import (

@@ -10,6 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from liaison_cli.analysis.arc import (
+    linearise_along_truth,
+)
 from liaison_cli.analysis.crlb import (
     block_transitions,
     covariance_recursion,
@@ -20,7 +23,6 @@ from liaison_cli.analysis.effectiveness import (
     observation_effectiveness,
     recommend_tracking_windows,
 )
-from liaison_cli.analysis.observability import linearise_along_truth
 from liaison_cli.campaign.monte_carlo import (
     CrlbPrior,
     ProcessNoiseForm,

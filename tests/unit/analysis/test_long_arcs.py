@@ -15,15 +15,17 @@ import numpy as np
 import pytest
 from paper_values import LPF_STATE_ROT_ND, LUMIO_STATE_ROT_ND
 
+from liaison_cli.analysis.arc import (
+    linearise_along_truth,
+    step_transitions_along,
+)
 from liaison_cli.analysis.crlb import posterior_crlb
 from liaison_cli.analysis.observability import (
     Normalisation,
-    linearise_along_truth,
     local_observability,
     metrics_from_matrix,
     observability_matrix,
     observability_metrics,
-    step_transitions_along,
     transitions_from,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem

@@ -8,11 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from liaison_cli.analysis.arc import (
+    ObservationArc,
+    linearise_along_truth,
+)
 from liaison_cli.analysis.observability import (
     Normalisation,
-    ObservationArc,
     gramian,
-    linearise_along_truth,
     local_observability,
     observability_matrix,
     observability_metrics,
