@@ -75,8 +75,8 @@ def reference_ekf_run(setup: CampaignSetup, inp: CampaignInputs, run: int) -> np
             meas = inp.y[run, k - 1, j]
             if not np.isfinite(meas):
                 continue
-            a, b = int(inp.obs_a[j]), int(inp.obs_b[j])
-            fn = predict_range if inp.kind[j] == 0 else predict_range_rate
+            a, b = int(inp.initiator[j]), int(inp.transponder[j])
+            fn = predict_range if inp.observable_kind[j] == 0 else predict_range_rate
             pred = fn(x[6 * a : 6 * a + 6], x[6 * b : 6 * b + 6])
             H = np.zeros((1, 12))
             H[0, 6 * a : 6 * a + 6] = pred.partials_a

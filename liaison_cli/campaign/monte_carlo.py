@@ -40,6 +40,16 @@ from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError, NoMeasurementError
 from liaison_cli.estimation import batch_filter
+from liaison_cli.estimation.parameters import (
+    MeasurementTerm,
+    Parameter,
+    ParameterKind,
+    ParameterRole,
+    parameter_partials,
+    term_tables,
+)
+from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
+from liaison_cli.estimation.process_noise import ProcessNoiseForm, process_noise_covariance
 from liaison_cli.measurements.crosslink import predict_range
 from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear, measurement_epochs
 from liaison_cli.measurements.simulate import Observable, ObservableSpec, true_observables
@@ -48,24 +58,24 @@ _AXES = ("x", "y", "z", "vx", "vy", "vz")
 
 
 class BiasStrategy(enum.Enum):
-    """How the filter treats a constant measurement bias (paper section "Estimation Model")."""
+    """How the filter treats a constant measurement bias (paper section "Estimation Model");
+    :attr:`role` is the estimation parameter role it gives (estimation/parameters.py)."""
 
     NEGLECTED = "neglected"  # the filter ignores it
     ESTIMATED = "estimated"  # state augmented: H gets a 1, Phi a 1
     CONSIDERED = "considered"  # Schmidt-Kalman: a-priori value and covariance, not estimated
 
+    @property
+    def role(self) -> ParameterRole:
+        """The role of a parameter the filter treats so."""
+        return _ROLES[self]
 
-class ProcessNoiseForm(enum.Enum):
-    """State noise compensation per spacecraft (docs/design/filters.md).
 
-    ``paper``: the paper's Q_m (Hill 2008): ``[[dt^4/3, dt^3/2], [dt^3/2, dt^2]] sigma^2`` with
-    ``sigma`` in m/s^2. ``continuous``: white acceleration of spectral density ``q`` (m^2/s^3):
-    ``[[dt^3/3, dt^2/2], [dt^2/2, dt]] q``; the paper's form is ``dt`` times this with
-    ``q = sigma^2``.
-    """
-
-    PAPER = "paper"
-    CONTINUOUS = "continuous"
+_ROLES = {
+    BiasStrategy.NEGLECTED: ParameterRole.NEGLECTED,
+    BiasStrategy.ESTIMATED: ParameterRole.ESTIMATED,
+    BiasStrategy.CONSIDERED: ParameterRole.CONSIDERED,
+}
 
 
 class BiasRealisation(enum.Enum):
@@ -176,64 +186,44 @@ class CampaignSetup:
     requirement: Requirement | None = None
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ModelParameter:
-    """A constant parameter of the measurement model: an observable's bias or a clock's offset
-    or drift, and how the filter treats it.
-
-    ``terms`` lists ``(observable index, c0, c1)``: the parameter enters that observable with
-    the partial ``c0 + c1 t`` (t since the a-priori epoch, s). ``value`` is its true value
-    (every run, plus ``sigma`` times a standard normal when ``realisation`` is gaussian).
-    """
-
-    name: str  # e.g. "LUMIO-LPF.range.bias", "LUMIO-LPF.clock_drift"
-    kind: str  # "bias", "clock_offset" or "clock_drift"
-    unit: str
-    sigma: float
-    value: float
-    strategy: BiasStrategy
-    realisation: BiasRealisation
-    terms: tuple[tuple[int, float, float], ...]
-
-
-def model_parameters(setup: CampaignSetup) -> tuple[ModelParameter, ...]:
+def model_parameters(setup: CampaignSetup) -> tuple[Parameter, ...]:
     """Return the campaign's realised measurement-model parameters in state order: the
     observables' biases (those with a value or a sigma), then each clock's offset (if it has a
-    range to act on) and drift."""
+    range to act on) and drift; their roles from the bias and clock strategies."""
     fs = setup.filter
     out = []
 
     def add(name, kind, unit, sigma, value, strategy, realisation, terms) -> None:
         if sigma > 0 or value != 0:  # a parameter with neither is no error at all
             out.append(
-                ModelParameter(
+                Parameter(
                     name=name,
                     kind=kind,
                     unit=unit,
-                    sigma=sigma,
-                    value=value,
-                    strategy=strategy,
-                    realisation=realisation,
-                    terms=tuple(terms),
+                    a_priori_sigma=sigma,
+                    true_value=value,
+                    role=strategy.role,
+                    terms=tuple(MeasurementTerm(*term) for term in terms),
+                    drawn_per_run=realisation is BiasRealisation.GAUSSIAN,
                 )
             )
 
     for j, o in enumerate(setup.observables):
         add(
-            f"{o.name}.bias", "bias", o.unit, o.bias_sigma, o.bias, fs.bias_strategy,
-            o.bias_realisation, [(j, 1.0, 0.0)],
+            f"{o.name}.bias", ParameterKind.BIAS, o.unit, o.bias_sigma, o.bias,
+            fs.bias_strategy, o.bias_realisation, [(j, 1.0, 0.0)],
         )  # fmt: skip
     for clock in setup.clocks:
         ranges = [j for j in clock.observables if _is_range(setup.observables[j])]
         if ranges:  # the offset acts on ranges only
             add(
-                f"{clock.name}.clock_offset", "clock_offset", "m", clock.offset_sigma_m,
-                clock.offset_m, fs.clock_strategy, clock.realisation,
+                f"{clock.name}.clock_offset", ParameterKind.CLOCK_OFFSET, "m",
+                clock.offset_sigma_m, clock.offset_m, fs.clock_strategy, clock.realisation,
                 [(j, 1.0, 0.0) for j in ranges],
             )  # fmt: skip
         add(
-            f"{clock.name}.clock_drift", "clock_drift", "m/s", clock.drift_sigma_m_s,
-            clock.drift_m_s, fs.clock_strategy, clock.realisation,
+            f"{clock.name}.clock_drift", ParameterKind.CLOCK_DRIFT, "m/s",
+            clock.drift_sigma_m_s, clock.drift_m_s, fs.clock_strategy, clock.realisation,
             [(j, 0.0, 1.0) if j in ranges else (j, 1.0, 0.0) for j in clock.observables],
         )  # fmt: skip
     return tuple(out)
@@ -241,36 +231,6 @@ def model_parameters(setup: CampaignSetup) -> tuple[ModelParameter, ...]:
 
 def _is_range(obs: CampaignObservable) -> bool:
     return obs.spec.observable is Observable.RANGE
-
-
-def parameter_partials(
-    parameters: tuple[ModelParameter, ...], m: int, t_s: np.ndarray
-) -> np.ndarray:
-    """Return ``(K, m, p)``: each parameter's partial of each observable at epochs ``t_s``."""
-    out = np.zeros((t_s.size, m, len(parameters)))
-    for p, par in enumerate(parameters):
-        for j, c0, c1 in par.terms:
-            out[:, j, p] = c0 + c1 * t_s
-    return out
-
-
-def _term_tables(
-    parameters: tuple[ModelParameter, ...], m: int, first_index: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """The filter kernel's ``(m, E)`` indices and ``(m, E, 2)`` coefficients of ``parameters``,
-    numbered from ``first_index`` (batch_filter.parameter_terms)."""
-    slots = [[] for _ in range(m)]
-    for p, par in enumerate(parameters):
-        for j, c0, c1 in par.terms:
-            slots[j].append((first_index + p, c0, c1))
-    width = max(1, max(len(row) for row in slots))
-    idx = np.full((m, width), -1, dtype=np.int64)
-    coef = np.zeros((m, width, 2))
-    for j, row in enumerate(slots):
-        for e, (i, c0, c1) in enumerate(row):
-            idx[j, e] = i
-            coef[j, e] = (c0, c1)
-    return idx, coef
 
 
 def measurement_grid(setup: CampaignSetup) -> np.ndarray:
@@ -442,20 +402,20 @@ class CampaignInputs:
     C0: np.ndarray  # (n, q)
     B: np.ndarray  # (q, q)
     b0: np.ndarray  # (q,)
-    obs_a: np.ndarray
-    obs_b: np.ndarray
-    kind: np.ndarray
-    obs_est: np.ndarray  # (m, E) state index of each estimated-parameter term, -1: none
-    obs_est_coef: np.ndarray  # (m, E, 2) its partial c0 + c1 t
-    obs_con: np.ndarray  # (m, E') index in the consider vector of each term, -1: none
-    obs_con_coef: np.ndarray  # (m, E', 2)
-    q_value: np.ndarray  # (n_sc,)
-    q_form: int
+    initiator: np.ndarray  # (m,) spacecraft index of each observable's link ends
+    transponder: np.ndarray  # (m,)
+    observable_kind: np.ndarray  # (m,) batch_filter.OBS_*
+    estimated_index: np.ndarray  # (m, E) state index of each estimated-parameter term, -1: none
+    estimated_coef: np.ndarray  # (m, E, 2) its partial c0 + c1 t (t in s)
+    considered_index: np.ndarray  # (m, E') index in the consider vector of each term, -1: none
+    considered_coef: np.ndarray  # (m, E', 2)
+    process_noise: np.ndarray  # (n_sc,) sigma m/s^2 or q m^2/s^3 (process_noise_form)
+    process_noise_form: ProcessNoiseForm
     true_params: np.ndarray  # (R, p)
     param_names: tuple[str, ...]
     param_units: tuple[str, ...]
     seed: int
-    parameters: tuple[ModelParameter, ...] = ()  # every realised one (model_parameters)
+    parameters: tuple[Parameter, ...] = ()  # every realised one (model_parameters)
     true_parameters: np.ndarray | None = None  # (R, len(parameters))
     #: observable name -> measurements taken and lost to each cause (availability_summary)
     availability: dict[str, ObservableAvailability] = field(default_factory=dict)
@@ -507,11 +467,11 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
 
     # filter state layout: states, then the estimated parameters; considered ones apart
     parameters = model_parameters(setup)
-    estimated = tuple(p for p in parameters if p.strategy is BiasStrategy.ESTIMATED)
-    considered = tuple(p for p in parameters if p.strategy is BiasStrategy.CONSIDERED)
+    estimated = tuple(p for p in parameters if p.role is ParameterRole.ESTIMATED)
+    considered = tuple(p for p in parameters if p.role is ParameterRole.CONSIDERED)
     n_dyn = 6 * n_sc
-    obs_est, obs_est_coef = _term_tables(estimated, m, n_dyn)
-    obs_con, obs_con_coef = _term_tables(considered, m, 0)
+    estimated_index, estimated_coef = term_tables(estimated, m, n_dyn)
+    considered_index, considered_coef = term_tables(considered, m, 0)
     param_names = [p.name for p in estimated]
     param_units = [p.unit for p in estimated]
     n = n_dyn + len(estimated)
@@ -519,19 +479,14 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     sd = np.concatenate(
         [
             np.tile([fs.position_sigma_m] * 3 + [fs.velocity_sigma_m_s] * 3, n_sc),
-            [p.sigma for p in estimated],
+            [p.a_priori_sigma for p in estimated],
         ]
     )
-    B = np.diag([p.sigma**2 for p in considered]) if q else np.zeros((0, 0))
-    q_value = (
+    B = np.diag([p.a_priori_sigma**2 for p in considered]) if q else np.zeros((0, 0))
+    process_noise = (
         np.zeros(n_sc)
         if not fs.process_noise
         else np.broadcast_to(np.asarray(fs.process_noise, dtype=float), (n_sc,)).copy()
-    )
-    q_form = (
-        batch_filter.Q_FORM_PAPER
-        if fs.process_noise_form is ProcessNoiseForm.PAPER
-        else batch_filter.Q_FORM_CONTINUOUS
     )
     kind = np.array(
         [
@@ -549,7 +504,7 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     x0 = np.zeros((n_runs, n))
     y = np.empty((n_runs, K, m))
     true_bias = np.zeros((n_runs, m))
-    clock_params = tuple(p for p in parameters if p.kind != "bias")
+    clock_params = tuple(p for p in parameters if p.kind is not ParameterKind.BIAS)
     true_clock = np.zeros((n_runs, len(clock_params)))
     clock_partials = parameter_partials(clock_params, m, t_meas)  # (K, m, c)
     err_sd = np.tile([mc.initial_position_error_m] * 3 + [mc.initial_velocity_error_m_s] * 3, n_sc)
@@ -562,9 +517,8 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
                 o.bias_sigma * g_bias.standard_normal() if gaussian else 0.0
             )
         for c, par in enumerate(clock_params):  # after the biases: their draws are unchanged
-            gaussian = par.realisation is BiasRealisation.GAUSSIAN
-            true_clock[i, c] = par.value + (
-                par.sigma * g_bias.standard_normal() if gaussian else 0.0
+            true_clock[i, c] = par.true_value + (
+                par.a_priori_sigma * g_bias.standard_normal() if par.drawn_per_run else 0.0
             )
         y[i] = true_obs + true_bias[i] + sigma * g_noise.standard_normal((K, m))
     if clock_params:
@@ -572,12 +526,12 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     y[:, ~avail] = np.nan
     # true value of every parameter, in model_parameters order
     true_parameters = np.zeros((n_runs, len(parameters)))
-    is_bias = np.array([par.kind == "bias" for par in parameters], dtype=bool)
+    is_bias = np.array([par.kind is ParameterKind.BIAS for par in parameters], dtype=bool)
     true_parameters[:, is_bias] = true_bias[
-        :, [p.terms[0][0] for p in parameters if p.kind == "bias"]
+        :, [p.terms[0].observable for p in parameters if p.kind is ParameterKind.BIAS]
     ]
     true_parameters[:, ~is_bias] = true_clock
-    est_cols = [p for p, par in enumerate(parameters) if par.strategy is BiasStrategy.ESTIMATED]
+    est_cols = [p for p, par in enumerate(parameters) if par.role is ParameterRole.ESTIMATED]
     return CampaignInputs(
         t_all=t_all,
         t_meas=t_meas,
@@ -590,15 +544,15 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
         C0=np.zeros((n, q)),
         B=B,
         b0=np.zeros(q),
-        obs_a=np.array([o.spec.initiator for o in setup.observables], dtype=np.int64),
-        obs_b=np.array([o.spec.transponder for o in setup.observables], dtype=np.int64),
-        kind=kind,
-        obs_est=obs_est,
-        obs_est_coef=obs_est_coef,
-        obs_con=obs_con,
-        obs_con_coef=obs_con_coef,
-        q_value=q_value,
-        q_form=q_form,
+        initiator=np.array([o.spec.initiator for o in setup.observables], dtype=np.int64),
+        transponder=np.array([o.spec.transponder for o in setup.observables], dtype=np.int64),
+        observable_kind=kind,
+        estimated_index=estimated_index,
+        estimated_coef=estimated_coef,
+        considered_index=considered_index,
+        considered_coef=considered_coef,
+        process_noise=process_noise,
+        process_noise_form=fs.process_noise_form,
         true_params=true_parameters[:, est_cols],
         param_names=tuple(param_names),
         param_units=tuple(param_units),
@@ -644,21 +598,6 @@ def observation_arc(
     )
 
 
-def process_noise_covariance(form: ProcessNoiseForm, value: float, dt_s: float) -> np.ndarray:
-    """Return one spacecraft's state noise compensation ``(6, 6)`` over ``dt_s`` (s), SI.
-
-    ``value`` is ``sigma`` (m/s^2) for ``PAPER`` and ``q`` (m^2/s^3) for ``CONTINUOUS``
-    (:class:`ProcessNoiseForm` gives both forms).
-    """
-    if form is ProcessNoiseForm.PAPER:
-        qpp, qpv, qvv = dt_s**4 / 3.0, dt_s**3 / 2.0, dt_s**2
-        scale = value**2
-    else:
-        qpp, qpv, qvv = dt_s**3 / 3.0, dt_s**2 / 2.0, dt_s
-        scale = value
-    return scale * np.kron(np.array([[qpp, qpv], [qpv, qvv]]), np.eye(3))
-
-
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BoundModel:
     """What the Cramér-Rao bound of a campaign adds to its observation arc.
@@ -699,7 +638,7 @@ def bound_model(
     n_dyn = 6 * n_sc
     m = len(setup.observables)
     bound_parameters = tuple(
-        par for par in inputs.parameters if par.strategy is not BiasStrategy.NEGLECTED
+        par for par in inputs.parameters if par.role is not ParameterRole.NEGLECTED
     )
     p = len(bound_parameters)
     mc = setup.monte_carlo
@@ -711,17 +650,17 @@ def bound_model(
     P0 = np.zeros((n_dyn + p, n_dyn + p))
     P0[:n_dyn, :n_dyn] = P0_dyn
     for q, par in enumerate(bound_parameters):
-        P0[n_dyn + q, n_dyn + q] = par.sigma**2
+        P0[n_dyn + q, n_dyn + q] = par.a_priori_sigma**2
     partials = parameter_partials(bound_parameters, m, inputs.t_meas)
     Q = None
-    if np.any(inputs.q_value > 0):
-        form = setup.filter.process_noise_form
+    if np.any(inputs.process_noise > 0):
+        form = inputs.process_noise_form
 
         def q_matrix(dt_s: float) -> np.ndarray:
             out = np.zeros((n_dyn + p, n_dyn + p))
             for s in range(n_sc):
                 block = slice(6 * s, 6 * s + 6)
-                out[block, block] = process_noise_covariance(form, inputs.q_value[s], dt_s)
+                out[block, block] = process_noise_covariance(form, inputs.process_noise[s], dt_s)
             return out
 
         dt = np.diff(inputs.t_all)
@@ -758,6 +697,46 @@ def campaign_crlb(
     )
 
 
+def filter_model(setup: CampaignSetup, inputs: CampaignInputs) -> FilterModel:
+    """Return the model the campaign's filter assumes: the truth's dynamics (the paper has no
+    dynamics error), the filter settings' substeps and divergence threshold, and the process
+    noise of ``inputs``."""
+    system = setup.system
+    return FilterModel(
+        model_id=system.model_id,
+        kernel_params=system.kernel_params,
+        length_unit_m=system.units.length_m,
+        time_unit_s=system.units.time_s,
+        substeps=setup.filter.substeps,
+        process_noise_form=inputs.process_noise_form,
+        process_noise=inputs.process_noise,
+        residual_limit_sigma=setup.filter.residual_limit_sigma,
+    )
+
+
+def filter_problem(inputs: CampaignInputs) -> FilterProblem:
+    """Return the campaign's data as the filter takes it (every run)."""
+    return FilterProblem(
+        t_s=inputs.t_all,
+        measurements=inputs.y,
+        measurement_sigma=inputs.sigma,
+        initiator=inputs.initiator,
+        transponder=inputs.transponder,
+        observable_kind=inputs.observable_kind,
+        estimated_index=inputs.estimated_index,
+        estimated_coef=inputs.estimated_coef,
+        considered_index=inputs.considered_index,
+        considered_coef=inputs.considered_coef,
+        x0=inputs.x0,
+        P0=inputs.P0,
+        C0=inputs.C0,
+        B=inputs.B,
+        b0=inputs.b0,
+        truth=inputs.truth,
+        true_parameters=inputs.true_params,
+    )
+
+
 def run_campaign(
     setup: CampaignSetup,
     *,
@@ -791,57 +770,19 @@ def run_campaign(
     inp = prepare_campaign(setup, n_runs=n_runs, seed=seed)
     stage("filter")
     fs = setup.filter
-    system = setup.system
     n = inp.x0.shape[1]
-    K, m = inp.t_meas.size, len(setup.observables)
-
-    err = np.empty((n_runs, K + 1, n))
-    sig = np.empty((n_runs, K + 1, n))
-    resid = np.empty((n_runs, K, m))
-    nis = np.empty((n_runs, K, m))
-    nees = np.empty((n_runs, K + 1))
-    status = np.empty(n_runs, dtype=np.int8)
-    fail = np.empty(n_runs, dtype=np.int64)
+    model = filter_model(setup, inp)
+    problem = filter_problem(inp)
+    out = FilterOutputs.allocate(problem)
     # big enough chunks that every thread gets whole groups of runs (batch_filter.run_filter)
     chunk = chunk_runs or max(8 * numba.get_num_threads(), math.ceil(n_runs / 20))
     for lo in range(0, n_runs, chunk):
         hi = min(lo + chunk, n_runs)
-        batch_filter.run_filter(
-            system.model_id,
-            system.kernel_params,
-            system.units.length_m,
-            system.units.time_s,
-            inp.t_all,
-            inp.y[lo:hi],
-            inp.sigma,
-            inp.obs_a,
-            inp.obs_b,
-            inp.kind,
-            inp.obs_est,
-            inp.obs_con,
-            inp.x0[lo:hi],
-            inp.P0,
-            inp.C0,
-            inp.B,
-            inp.b0,
-            inp.q_value,
-            inp.q_form,
-            fs.substeps,
-            inp.truth,
-            inp.true_params[lo:hi],
-            fs.residual_limit_sigma,
-            err[lo:hi],
-            sig[lo:hi],
-            resid[lo:hi],
-            nis[lo:hi],
-            nees[lo:hi],
-            status[lo:hi],
-            fail[lo:hi],
-            obs_est_coef=inp.obs_est_coef,
-            obs_con_coef=inp.obs_con_coef,
-        )
+        batch_filter.run_filter(model, problem.runs(lo, hi), out.runs(lo, hi))
         if on_progress is not None:
             on_progress(hi, n_runs)
+    err, sig, resid, nis, nees = out.errors, out.sigmas, out.residuals, out.nis, out.nees
+    status, fail = out.status, out.fail_epoch
 
     stage("Cramér-Rao bound and statistics")
     crlb = campaign_crlb(setup, inp)
@@ -875,7 +816,7 @@ def run_campaign(
         crlb_sigmas=crlb.sigmas[:, :n],
         parameter_names=tuple(p.name for p in inp.parameters),
         parameter_units=tuple(p.unit for p in inp.parameters),
-        parameter_strategies=tuple(p.strategy.value for p in inp.parameters),
+        parameter_strategies=tuple(p.role.value for p in inp.parameters),
         true_parameters=inp.true_parameters,
     )
 
@@ -933,7 +874,7 @@ def summarise(
         mean=statistics.mean_summary(list(per_sc.values())),
         consistency=consistency,
         bias_error_rms=bias_rms,
-        diverged_runs=int(np.sum(status != batch_filter.STATUS_OK)),
+        diverged_runs=int(np.sum(status != STATUS_OK)),
         filter_efficiency=efficiency,
         crlb_prior=crlb_prior.value if crlb is not None else "",
         availability=dict(inp.availability),

@@ -12,16 +12,13 @@ import numpy as np
 
 from liaison_cli.analysis.crlb import FilterEfficiency
 from liaison_cli.analysis.statistics import ConsistencySummary, SpacecraftSummary
+from liaison_cli.estimation.status import STATUS_NAMES as STATUS_NAMES  # results/ reads it
+from liaison_cli.estimation.status import RunStatus
 
-#: Run status codes, ``status`` array values.
-STATUS_OK = 0
-STATUS_INTEGRATION_FAILED = 1
-STATUS_DIVERGED = 2
-STATUS_NAMES = {
-    STATUS_OK: "ok",
-    STATUS_INTEGRATION_FAILED: "integration_failed",
-    STATUS_DIVERGED: "diverged",
-}
+#: Run status codes, ``status`` array values: the one table is estimation/status.py RunStatus.
+STATUS_OK = RunStatus.OK
+STATUS_INTEGRATION_FAILED = RunStatus.INTEGRATION_FAILED
+STATUS_DIVERGED = RunStatus.DIVERGED
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -1,6 +1,11 @@
 """The batched navigation filter kernel: EKF, estimated-bias EKF and Schmidt-Kalman filter over
 a measurement grid, all Monte Carlo runs at once (numba, parallel over groups of runs).
 
+``run_filter(model, problem, outputs)`` takes three typed records: :class:`FilterModel` (the
+dynamics and measurement model the filter assumes), :class:`FilterProblem` (a campaign's data:
+grid, measurements, link ends, parameter terms, a-priori estimate, truth) and
+:class:`FilterOutputs` (preallocated results, written in place).
+
 State layout: ``x = [spacecraft 0 (6), spacecraft 1 (6), ..., estimated parameters (p)]`` in SI
 (m, m/s, and the parameters' units); consider parameters ``c`` (q) with constant covariance
 ``B`` and a-priori value ``b0``, cross-covariance ``C`` (n, q). Each spacecraft's estimate is
@@ -15,20 +20,25 @@ sparse measurement partial; docs/design/filters.md), which is the EKF update whe
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 from liaison_cli.dynamics.propagate import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.errors import InputError
+from liaison_cli.estimation.parameters import parameter_terms
+from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
+from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
+from liaison_cli.estimation.status import RunStatus
 
 OBS_RANGE = 0
 OBS_RANGE_RATE = 1
 
-STATUS_OK = 0
-STATUS_INTEGRATION_FAILED = 1
-STATUS_DIVERGED = 2
-
-Q_FORM_PAPER = 0  # Q_vel = sigma^2 dt^2 (Hill 2008, the paper's Q_m); sigma in m/s^2
-Q_FORM_CONTINUOUS = 1  # Q_vel = q dt (continuous white acceleration); q in m^2/s^3
+#: The kernel's status codes (RunStatus, estimation/status.py: the one table).
+STATUS_OK = int(RunStatus.OK)
+STATUS_INTEGRATION_FAILED = int(RunStatus.INTEGRATION_FAILED)
+STATUS_DIVERGED = int(RunStatus.DIVERGED)
 
 _H_DYN = 12  # nonzero state partials of one measurement (range-rate), before its parameters
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
@@ -139,37 +149,6 @@ def _time_update(P, C, Phi, n_sc, T, V):
 
 
 @numba.njit(cache=True)
-def _process_noise(Qs, q_value, q_form, dt):
-    """State noise compensation per spacecraft (Q_FORM_* forms) over ``dt``: ``Qs[s]`` is
-    ``(qpp, qpv, qvv)``, the position, cross and velocity terms of every axis."""
-    for s in range(Qs.shape[0]):
-        if q_form == Q_FORM_PAPER:
-            s2 = q_value[s] * q_value[s]
-            Qs[s, 0], Qs[s, 1], Qs[s, 2] = dt**4 * s2 / 3.0, dt**3 * s2 / 2.0, dt**2 * s2
-        else:
-            Qs[s, 0], Qs[s, 1], Qs[s, 2] = (
-                q_value[s] * dt**3 / 3.0,
-                q_value[s] * dt**2 / 2.0,
-                q_value[s] * dt,
-            )
-
-
-@numba.njit(cache=True)
-def _add_process_noise(P, Qs):
-    """Add the state noise compensation ``Qs`` (n_sc, 3) of :func:`_process_noise` to P."""
-    for s in range(Qs.shape[0]):
-        qpp, qpv, qvv = Qs[s, 0], Qs[s, 1], Qs[s, 2]
-        if qpp == 0.0 and qpv == 0.0 and qvv == 0.0:
-            continue
-        o = 6 * s
-        for i in range(3):
-            P[o + i, o + i] += qpp
-            P[o + i, o + 3 + i] += qpv
-            P[o + 3 + i, o + i] += qpv
-            P[o + 3 + i, o + 3 + i] += qvv
-
-
-@numba.njit(cache=True)
 def _all_finite(x):
     """True if every element of the 1-D array ``x`` is finite."""
     for i in range(x.shape[0]):
@@ -261,12 +240,10 @@ def _covariance_broken(P):
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
 @numba.njit(cache=True, error_model="numpy")
-def _measurement_update(
-    x, P, C, B, meas, h, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
-):
+def _measurement_update(x, P, C, B, meas, h, R, H, N, divergence_sigma, work):
     """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the sparse
-    partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval, nc``; ``nc = 0``: nothing
-    considered) and noise variance ``R``.
+    partials ``H = (hidx, hval, nh)`` and ``N = (cidx, cval, nc)`` (``nc = 0``: nothing
+    considered) and noise variance ``R``; ``work = (u, Kg, hC)``, ``(n,)``, ``(n,)``, ``(q,)``.
 
     With ``u = P H^T + C N^T``, ``S = H P H^T + 2 H C N^T + N B N^T + R`` and ``K = u / S``, the
     Joseph form ``(I - K H) P (I - K H)^T - (I - K H) C N^T K^T - K N C^T (I - K H)^T +
@@ -275,6 +252,9 @@ def _measurement_update(
     Returns ``(nu, S, ok)``: ``ok`` is False, and nothing is updated, when S is not a positive
     finite number or ``|nu| > divergence_sigma sqrt(S)``.
     """
+    hidx, hval, nh = H
+    cidx, cval, nc = N
+    u, Kg, hC = work
     n = P.shape[0]
     q = C.shape[1]
     nbn = 0.0
@@ -330,44 +310,233 @@ def _measurement_update(
     return nu, S, True
 
 
+# ---------------------------------------------------------------------------------------------
+# The kernel's steps (numba.njit(inline="always"): inlined into the kernel's IR, so the kernel
+# compiles as one function, as it was written before it was carved; docs/design/numba.md)
+# ---------------------------------------------------------------------------------------------
+
+_STEP = {"cache": True, "error_model": "numpy"}
+
+
+@numba.njit(**_STEP)
+def _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch):
+    """Load the a-priori estimate of runs ``r0 .. r0 + nr - 1`` (``x0`` (R, n), ``P0`` (n, n),
+    ``C0`` (n, q)) into the group's ``xs`` (nr, n), ``Ps`` (nr, n, n), ``Cs`` (nr, n, q), and
+    mark them ``STATUS_OK`` (``fail_epoch`` -1)."""
+    nr, n = xs.shape
+    q = Cs.shape[2]
+    for rr in range(nr):
+        r = r0 + rr
+        for i in range(n):
+            xs[rr, i] = x0[r, i]
+            for j in range(n):
+                Ps[rr, i, j] = P0[i, j]
+            for j in range(q):
+                Cs[rr, i, j] = C0[i, j]
+        status[r] = STATUS_OK
+        fail_epoch[r] = -1
+
+
+@numba.njit(**_STEP)
+def _propagate_group(dynamics, t0, t1, xs, Phi, active, idle_state, lanes):
+    """Propagate every active run's spacecraft estimates from ``t0`` to ``t1`` (nondimensional
+    times) and write their SI STMs, (run, spacecraft) pairs side by side in the propagator's
+    lanes.
+
+    ``dynamics = (model_id, kernel_params, n_sub, scale, ratio)``: ``scale`` (6,) the SI size
+    of one nondimensional unit of each state component, ``ratio`` (6, 6) ``scale[i] /
+    scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place; ``Phi`` (nr, n_sc, 6,
+    6) out; ``active`` (nr,); ``idle_state`` (6,) SI, any finite state for an idle lane;
+    ``lanes = (Y, Kst, S)`` the lanes' workspace.
+    """
+    model_id, params, n_sub, scale, ratio = dynamics
+    Y, Kst, S = lanes
+    n_sc = Phi.shape[1]
+    n_traj = xs.shape[0] * n_sc
+    n_batches = (n_traj + LANES - 1) // LANES
+    for bt in range(n_batches):
+        for lane in range(LANES):
+            qq = bt * LANES + lane
+            rr = qq // n_sc
+            s = qq % n_sc
+            use = False
+            if qq < n_traj:
+                use = active[rr]
+            for i in range(6):
+                if use:
+                    Y[i * LANES + lane] = xs[rr, 6 * s + i] / scale[i]
+                else:  # an idle lane: any finite state will do
+                    Y[i * LANES + lane] = idle_state[i] / scale[i]
+            for i in range(36):
+                Y[(6 + i) * LANES + lane] = 0.0
+            for i in range(6):
+                Y[(6 + 7 * i) * LANES + lane] = 1.0
+        integrate_fixed_lanes(model_id, params, Y, t0, t1, n_sub, True, Kst, S)
+        for lane in range(LANES):
+            qq = bt * LANES + lane
+            if qq >= n_traj:
+                break
+            rr = qq // n_sc
+            s = qq % n_sc
+            if not active[rr]:
+                continue
+            for i in range(6):
+                xs[rr, 6 * s + i] = Y[i * LANES + lane] * scale[i]
+                for j in range(6):
+                    Phi[rr, s, i, j] = Y[(6 + 6 * i + j) * LANES + lane] * ratio[i, j]
+
+
+@numba.njit(**_STEP)
+def _predict(x, P, C, Phi, Qs, T, V):
+    """Time update of one run: ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (``Phi`` (n_sc, 6, 6),
+    ``Qs`` (n_sc, 3) of :func:`~liaison_cli.estimation.process_noise.process_noise_terms`;
+    ``T`` (6, 6), ``V`` (6,) workspace). Returns ``STATUS_INTEGRATION_FAILED``, and updates
+    nothing, when the propagated estimate ``x`` is not finite, else ``STATUS_OK``."""
+    if not _all_finite(x):
+        return STATUS_INTEGRATION_FAILED
+    _time_update(P, C, Phi, Phi.shape[0], T, V)
+    add_process_noise(P, Qs)
+    return STATUS_OK
+
+
+@numba.njit(**_STEP)
+def _measurement_updates(x, P, C, B, b0, y, sigma, links, dt_ref, divergence_sigma, work):
+    """Process one run's measurements of one epoch, one scalar at a time.
+
+    ``y``, ``sigma`` (m,) the measurements (NaN: none) and their noise sigmas (units of each
+    observable); ``links = (initiator, transponder, kind, est_idx, est_coef, con_idx,
+    con_coef)`` the observables (FilterProblem); ``dt_ref`` s since the a-priori epoch;
+    ``work = (hidx, hval, cidx, cval, update_work, resid, nis)`` with ``resid``, ``nis`` (m,)
+    the pre-fit residuals and their normalised squares, written (NaN where no measurement).
+    Returns ``STATUS_DIVERGED`` at the first measurement :func:`_measurement_update` refuses
+    (the rest of the epoch is left as it was), else ``STATUS_OK``.
+    """
+    initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef = links
+    hidx, hval, cidx, cval, update_work, resid, nis = work
+    for jo in range(y.shape[0]):
+        meas = y[jo]
+        if not np.isfinite(meas):
+            resid[jo] = np.nan
+            nis[jo] = np.nan
+            continue
+        h, nh = _measurement_partial(
+            x,
+            6 * initiator[jo],
+            6 * transponder[jo],
+            kind[jo],
+            est_idx[jo],
+            est_coef[jo],
+            dt_ref,
+            hidx,
+            hval,
+        )
+        nb, nc = _consider_terms(con_idx[jo], con_coef[jo], dt_ref, b0, cidx, cval)
+        h += nb
+        R = sigma[jo] * sigma[jo]
+        nu, S_nu, ok = _measurement_update(
+            x,
+            P,
+            C,
+            B,
+            meas,
+            h,
+            R,
+            (hidx, hval, nh),
+            (cidx, cval, nc),
+            divergence_sigma,
+            update_work,
+        )
+        if not ok:
+            return STATUS_DIVERGED
+        resid[jo] = nu
+        nis[jo] = nu * nu / S_nu
+    return STATUS_OK
+
+
+@numba.njit(**_STEP)
+def _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig):
+    """Write estimate minus truth and ``sqrt(diag P)`` of the group's active runs at epoch
+    ``k`` into ``err``, ``sig`` (R, K+1, n) (NaN for a negative variance), and the errors into
+    ``es`` (nr, n) for :func:`_record_nees`. ``truth`` (n_sc, K+1, 6) SI, ``true_params``
+    (R, p)."""
+    nr, n = xs.shape
+    n_dyn = 6 * truth.shape[0]
+    for rr in range(nr):
+        if not active[rr]:
+            continue
+        r = r0 + rr
+        P = Ps[rr]
+        for i in range(n_dyn):
+            es[rr, i] = xs[rr, i] - truth[i // 6, k, i % 6]
+        for i in range(n_dyn, n):
+            es[rr, i] = xs[rr, i] - true_params[r, i - n_dyn]
+        for i in range(n):
+            err[r, k, i] = es[rr, i]
+            sig[r, k, i] = np.sqrt(P[i, i]) if P[i, i] >= 0.0 else np.nan
+
+
+@numba.njit(**_STEP)
+def _fail_run(status, fail_epoch, active, r, rr, k, code):
+    """Mark run ``r`` (``rr`` in its group) failed at epoch ``k`` with status ``code``."""
+    status[r] = code
+    fail_epoch[r] = k
+    active[rr] = False
+
+
+@numba.njit(**_STEP)
+def _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, lanes):
+    """Write the NEES ``es^T P^-1 es`` of the group's active runs at epoch ``k`` into ``nees``
+    (R, K+1), failing (``STATUS_DIVERGED``) a run whose covariance is lost; ``lanes = (L, d,
+    z, out)`` the workspace of :func:`_nees_lanes`. Returns the number of runs failed."""
+    LL, dL, zL, nees_out = lanes
+    _nees_lanes(Ps, es, LL, dL, zL, nees_out)  # failed runs' lanes: computed, unused
+    n_failed = 0
+    for rr in range(Ps.shape[0]):
+        if not active[rr]:
+            continue
+        r = r0 + rr
+        if nees_out[rr] < 0.0:
+            # Cholesky of P failed. After days without measurements (an outage, a long
+            # prediction) P is indefinite by rounding alone while the filter is fine, and the
+            # next update restores it: only a non-positive variance or a non-finite entry is a
+            # diverged run; otherwise NEES is undefined here.
+            if _covariance_broken(Ps[rr]):
+                nees[r, k] = nees_out[rr]
+                _fail_run(status, fail_epoch, active, r, rr, k, STATUS_DIVERGED)
+                n_failed += 1
+            else:
+                nees[r, k] = np.nan
+        else:
+            nees[r, k] = nees_out[rr]
+    return n_failed
+
+
+@numba.njit(**_STEP)
+def _blank_failed_runs(r0, nr, status, fail_epoch, err, sig, resid, nis, nees):
+    """Set every output of a failed run of the group NaN from its failing epoch on."""
+    n_epochs = nees.shape[1] - 1
+    n = err.shape[2]
+    n_obs = resid.shape[2]
+    for rr in range(nr):
+        r = r0 + rr
+        if status[r] == STATUS_OK:
+            continue
+        for kk in range(fail_epoch[r], n_epochs + 1):
+            for i in range(n):
+                err[r, kk, i] = np.nan
+                sig[r, kk, i] = np.nan
+            nees[r, kk] = np.nan
+            if kk >= 1:
+                for jo in range(n_obs):
+                    resid[r, kk - 1, jo] = np.nan
+                    nis[r, kk - 1, jo] = np.nan
+
+
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def _run_filter_kernel(
-    model_id,
-    params,
-    length_m,
-    time_s,
-    t_s,
-    y,
-    sigma,
-    obs_a,
-    obs_b,
-    obs_kind,
-    obs_est,
-    obs_est_coef,
-    obs_con,
-    obs_con_coef,
-    x0,
-    P0,
-    C0,
-    B,
-    b0,
-    q_value,
-    q_form,
-    n_sub,
-    truth,
-    true_params,
-    divergence_sigma,
-    err,
-    sig,
-    resid,
-    nis,
-    nees,
-    status,
-    fail_epoch,
-    n_threads,
-):
-    """The numba kernel of :func:`run_filter` (its arguments with the parameter terms as
-    ``(m, E)`` indices and ``(m, E, 2)`` coefficients, then the thread count).
+def _run_filter_kernel(model, problem, outputs, n_threads):
+    """The numba kernel of :func:`run_filter`: ``model``, ``problem``, ``outputs`` are the
+    :class:`_KernelModel`, :class:`_KernelProblem` and :class:`_KernelOutputs` of
+    :func:`_kernel_arguments`.
 
     Runs are split into groups of at most ``min(RUN_LANES, LANES // n_sc)`` runs, as many groups
     as a multiple of ``n_threads`` when there are that many runs (threads get equal shares);
@@ -375,17 +544,18 @@ def _run_filter_kernel(
     lanes of the propagator. The grouping does not change any result: runs are independent,
     every lane is integrated alike.
     """
+    model_id, params, length_m, time_s, n_sub, q_form, q_value, divergence_sigma = model
+    t_s, y, sigma, initiator, transponder, kind = problem[:6]
+    est_idx, est_coef, con_idx, con_coef, x0, P0, C0, B, b0, truth, true_params = problem[6:]
+    err, sig, resid, nis, nees, status, fail_epoch = outputs
     n_runs = y.shape[0]
     n_epochs = t_s.shape[0] - 1
-    n_obs = y.shape[2]
     n = x0.shape[1]
     n_sc = truth.shape[0]
-    n_dyn = 6 * n_sc
     q = B.shape[0]
-    vel_unit = length_m / time_s
     scale = np.empty(6)
     scale[:3] = length_m
-    scale[3:] = vel_unit
+    scale[3:] = length_m / time_s
     ratio = np.empty((6, 6))  # Phi_si = S Phi_nd S^-1
     for i in range(6):
         for j in range(6):
@@ -396,341 +566,182 @@ def _run_filter_kernel(
     for grp in numba.prange(n_groups):
         r0 = n_runs * grp // n_groups
         nr = n_runs * (grp + 1) // n_groups - r0
-        n_traj = nr * n_sc
-        n_batches = (n_traj + LANES - 1) // LANES
         xs = np.empty((nr, n))
         Ps = np.empty((nr, n, n))
         Cs = np.empty((nr, n, q))
         Phi = np.empty((nr, n_sc, 6, 6))
         active = np.ones(nr, dtype=np.bool_)
-        Y = np.empty(42 * LANES)
-        Kst = np.empty((13, 42 * LANES))
-        S = np.zeros(LANE_SCRATCH_SIZE)
+        dynamics = (model_id, params, n_sub, scale, ratio)
+        lanes = (np.empty(42 * LANES), np.empty((13, 42 * LANES)), np.zeros(LANE_SCRATCH_SIZE))
         T = np.empty((6, 6))
         Qs = np.empty((n_sc, 3))
         V = np.empty(6)
-        hidx = np.empty(_H_DYN + obs_est.shape[1], dtype=np.int64)
-        hval = np.empty(_H_DYN + obs_est.shape[1])
-        cidx = np.empty(obs_con.shape[1], dtype=np.int64)
-        cval = np.empty(obs_con.shape[1])
-        u = np.empty(n)
-        Kg = np.empty(n)
-        hC = np.empty(q)
+        links = (initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef)
+        hidx = np.empty(_H_DYN + est_idx.shape[1], dtype=np.int64)
+        hval = np.empty(_H_DYN + est_idx.shape[1])
+        cidx = np.empty(con_idx.shape[1], dtype=np.int64)
+        cval = np.empty(con_idx.shape[1])
+        update_work = (np.empty(n), np.empty(n), np.empty(q))
         es = np.zeros((nr, n))
-        LL = np.empty((n, n, nr))
-        dL = np.empty((n, nr))
-        zL = np.empty((n, nr))
-        nees_out = np.empty(nr)
-        for rr in range(nr):
-            r = r0 + rr
-            for i in range(n):
-                xs[rr, i] = x0[r, i]
-                for j in range(n):
-                    Ps[rr, i, j] = P0[i, j]
-                for j in range(q):
-                    Cs[rr, i, j] = C0[i, j]
-            status[r] = STATUS_OK
-            fail_epoch[r] = -1
+        nees_lanes = (np.empty((n, n, nr)), np.empty((n, nr)), np.empty((n, nr)), np.empty(nr))
+        _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch)
         n_active = nr
         for k in range(n_epochs + 1):
             if k > 0:
-                # -- propagation: (run, spacecraft) pairs side by side in the lanes, nondimensional
-                t0 = t_s[k - 1] / time_s
+                t0 = t_s[k - 1] / time_s  # nondimensional
                 t1 = t_s[k] / time_s
-                for bt in range(n_batches):
-                    for lane in range(LANES):
-                        qq = bt * LANES + lane
-                        rr = qq // n_sc
-                        s = qq % n_sc
-                        use = False
-                        if qq < n_traj:
-                            use = active[rr]
-                        for i in range(6):
-                            if use:
-                                Y[i * LANES + lane] = xs[rr, 6 * s + i] / scale[i]
-                            else:  # an idle lane: any finite state will do
-                                Y[i * LANES + lane] = truth[0, k - 1, i] / scale[i]
-                        for i in range(36):
-                            Y[(6 + i) * LANES + lane] = 0.0
-                        for i in range(6):
-                            Y[(6 + 7 * i) * LANES + lane] = 1.0
-                    integrate_fixed_lanes(model_id, params, Y, t0, t1, n_sub, True, Kst, S)
-                    for lane in range(LANES):
-                        qq = bt * LANES + lane
-                        if qq >= n_traj:
-                            break
-                        rr = qq // n_sc
-                        s = qq % n_sc
-                        if not active[rr]:
-                            continue
-                        for i in range(6):
-                            xs[rr, 6 * s + i] = Y[i * LANES + lane] * scale[i]
-                            for j in range(6):
-                                Phi[rr, s, i, j] = Y[(6 + 6 * i + j) * LANES + lane] * ratio[i, j]
-                _process_noise(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
+                _propagate_group(dynamics, t0, t1, xs, Phi, active, truth[0, k - 1], lanes)
+                process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
+                dt_ref = t_s[k] - t_s[0]
                 for rr in range(nr):
                     if not active[rr]:
                         continue
                     r = r0 + rr
-                    x = xs[rr]
-                    P = Ps[rr]
-                    C = Cs[rr]
-                    if not _all_finite(x):
-                        status[r] = STATUS_INTEGRATION_FAILED
-                        fail_epoch[r] = k
-                        active[rr] = False
+                    code = _predict(xs[rr], Ps[rr], Cs[rr], Phi[rr], Qs, T, V)
+                    if code == STATUS_OK:
+                        work = (hidx, hval, cidx, cval, update_work, resid[r, k - 1], nis[r, k - 1])
+                        code = _measurement_updates(
+                            xs[rr], Ps[rr], Cs[rr], B, b0, y[r, k - 1], sigma[k - 1], links,
+                            dt_ref, divergence_sigma, work,
+                        )  # fmt: skip
+                    if code != STATUS_OK:
+                        _fail_run(status, fail_epoch, active, r, rr, k, code)
                         n_active -= 1
-                        continue
-                    # -- time update
-                    _time_update(P, C, Phi[rr], n_sc, T, V)
-                    _add_process_noise(P, Qs)
-                    # -- measurement updates, one scalar at a time
-                    dt_ref = t_s[k] - t_s[0]
-                    for jo in range(n_obs):
-                        meas = y[r, k - 1, jo]
-                        if not np.isfinite(meas):
-                            resid[r, k - 1, jo] = np.nan
-                            nis[r, k - 1, jo] = np.nan
-                            continue
-                        h, nh = _measurement_partial(
-                            x,
-                            6 * obs_a[jo],
-                            6 * obs_b[jo],
-                            obs_kind[jo],
-                            obs_est[jo],
-                            obs_est_coef[jo],
-                            dt_ref,
-                            hidx,
-                            hval,
-                        )
-                        nb, nc = _consider_terms(
-                            obs_con[jo], obs_con_coef[jo], dt_ref, b0, cidx, cval
-                        )
-                        h += nb
-                        R = sigma[k - 1, jo] * sigma[k - 1, jo]
-                        nu, S_nu, ok = _measurement_update(
-                            x,
-                            P,
-                            C,
-                            B,
-                            meas,
-                            h,
-                            R,
-                            cidx,
-                            cval,
-                            nc,
-                            hidx,
-                            hval,
-                            nh,
-                            divergence_sigma,
-                            u,
-                            Kg,
-                            hC,
-                        )
-                        if not ok:
-                            status[r] = STATUS_DIVERGED
-                            fail_epoch[r] = k
-                            active[rr] = False
-                            n_active -= 1
-                            break
-                        resid[r, k - 1, jo] = nu
-                        nis[r, k - 1, jo] = nu * nu / S_nu
-            # -- record errors, sigmas and NEES after this epoch's updates
-            for rr in range(nr):
-                if not active[rr]:
-                    continue
-                r = r0 + rr
-                P = Ps[rr]
-                for i in range(n_dyn):
-                    es[rr, i] = xs[rr, i] - truth[i // 6, k, i % 6]
-                for i in range(n_dyn, n):
-                    es[rr, i] = xs[rr, i] - true_params[r, i - n_dyn]
-                for i in range(n):
-                    err[r, k, i] = es[rr, i]
-                    sig[r, k, i] = np.sqrt(P[i, i]) if P[i, i] >= 0.0 else np.nan
-            _nees_lanes(Ps, es, LL, dL, zL, nees_out)  # failed runs' lanes: computed, unused
-            for rr in range(nr):
-                if not active[rr]:
-                    continue
-                r = r0 + rr
-                if nees_out[rr] < 0.0:
-                    # Cholesky of P failed. After days without measurements (an outage, a
-                    # long prediction) P is indefinite by rounding alone while the filter is
-                    # fine, and the next update restores it: only a non-positive variance or
-                    # a non-finite entry is a diverged run; otherwise NEES is undefined here.
-                    if _covariance_broken(Ps[rr]):
-                        nees[r, k] = nees_out[rr]
-                        status[r] = STATUS_DIVERGED
-                        fail_epoch[r] = k
-                        active[rr] = False
-                        n_active -= 1
-                    else:
-                        nees[r, k] = np.nan
-                else:
-                    nees[r, k] = nees_out[rr]
+            _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig)
+            n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_lanes)
             if n_active == 0:
                 break
-        for rr in range(nr):
-            r = r0 + rr
-            if status[r] == STATUS_OK:
-                continue
-            for kk in range(fail_epoch[r], n_epochs + 1):
-                for i in range(n):
-                    err[r, kk, i] = np.nan
-                    sig[r, kk, i] = np.nan
-                nees[r, kk] = np.nan
-                if kk >= 1:
-                    for jo in range(n_obs):
-                        resid[r, kk - 1, jo] = np.nan
-                        nis[r, kk - 1, jo] = np.nan
+        _blank_failed_runs(r0, nr, status, fail_epoch, err, sig, resid, nis, nees)
 
 
-def parameter_terms(
-    index: np.ndarray, coef: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Return the kernel's ``(m, E)`` parameter indices and ``(m, E, 2)`` coefficients.
+# ---------------------------------------------------------------------------------------------
+# The typed problem (estimation/problem.py), unpacked into the kernel in one place
+# ---------------------------------------------------------------------------------------------
 
-    ``index`` is ``(m,)`` (one parameter per observable, -1: none) or ``(m, E)``; ``coef``
-    ``(m, E, 2)`` gives each term's partial ``coef[..., 0] + coef[..., 1] (t - t_0)`` (None:
-    constant partials of 1, additive biases).
-    """
-    idx = np.asarray(index, dtype=np.int64)
-    if idx.ndim == 1:
-        idx = idx[:, None]
-    if coef is None:
-        coef = np.zeros((*idx.shape, 2))
-        coef[..., 0] = 1.0
-    coef = np.asarray(coef, dtype=float)
-    if coef.shape != (*idx.shape, 2):
-        raise ValueError(
-            f"parameter coefficients of shape {coef.shape}, expected {(*idx.shape, 2)}"
-        )
-    return np.ascontiguousarray(idx), np.ascontiguousarray(coef)
+
+class _KernelModel(NamedTuple):
+    """:class:`FilterModel` as the kernel takes it."""
+
+    model_id: int
+    params: np.ndarray
+    length_m: float
+    time_s: float
+    n_sub: int
+    q_form: int
+    q_value: np.ndarray
+    divergence_sigma: float
+
+
+class _KernelProblem(NamedTuple):
+    """:class:`FilterProblem` as the kernel takes it (its fields, in its order)."""
+
+    t_s: np.ndarray
+    measurements: np.ndarray
+    measurement_sigma: np.ndarray
+    initiator: np.ndarray
+    transponder: np.ndarray
+    observable_kind: np.ndarray
+    estimated_index: np.ndarray
+    estimated_coef: np.ndarray
+    considered_index: np.ndarray
+    considered_coef: np.ndarray
+    x0: np.ndarray
+    P0: np.ndarray
+    C0: np.ndarray
+    B: np.ndarray
+    b0: np.ndarray
+    truth: np.ndarray
+    true_parameters: np.ndarray
+
+
+class _KernelOutputs(NamedTuple):
+    """:class:`FilterOutputs` as the kernel takes it (its fields, in its order)."""
+
+    errors: np.ndarray
+    sigmas: np.ndarray
+    residuals: np.ndarray
+    nis: np.ndarray
+    nees: np.ndarray
+    status: np.ndarray
+    fail_epoch: np.ndarray
+
+
+def _kernel_arguments(
+    model: FilterModel, problem: FilterProblem, outputs: FilterOutputs
+) -> tuple[_KernelModel, _KernelProblem, _KernelOutputs]:
+    """The one place the typed records become the kernel's plain arrays and numbers."""
+    est_idx, est_coef = parameter_terms(problem.estimated_index, problem.estimated_coef)
+    con_idx, con_coef = parameter_terms(problem.considered_index, problem.considered_coef)
+    kernel_model = _KernelModel(
+        model_id=int(model.model_id),
+        params=np.asarray(model.kernel_params, dtype=float),
+        length_m=float(model.length_unit_m),
+        time_s=float(model.time_unit_s),
+        n_sub=int(model.substeps),
+        q_form=model.process_noise_form.kernel_code,
+        q_value=np.asarray(model.process_noise, dtype=float),
+        divergence_sigma=float(model.residual_limit_sigma),
+    )
+    fields = {name: getattr(problem, name) for name in _KernelProblem._fields}
+    for name in ("initiator", "transponder", "observable_kind"):
+        fields[name] = np.asarray(fields[name], dtype=np.int64)
+    fields.update(
+        estimated_index=est_idx,
+        estimated_coef=est_coef,
+        considered_index=con_idx,
+        considered_coef=con_coef,
+    )
+    kernel_outputs = _KernelOutputs(**{f: getattr(outputs, f) for f in _KernelOutputs._fields})
+    return kernel_model, _KernelProblem(**fields), kernel_outputs
 
 
 def run_filter(
-    model_id,
-    params,
-    length_m,
-    time_s,
-    t_s,
-    y,
-    sigma,
-    obs_a,
-    obs_b,
-    obs_kind,
-    obs_est,
-    obs_con,
-    x0,
-    P0,
-    C0,
-    B,
-    b0,
-    q_value,
-    q_form,
-    n_sub,
-    truth,
-    true_params,
-    divergence_sigma,
-    err,
-    sig,
-    resid,
-    nis,
-    nees,
-    status,
-    fail_epoch,
+    model: FilterModel,
+    problem: FilterProblem,
+    outputs: FilterOutputs,
     *,
-    obs_est_coef=None,
-    obs_con_coef=None,
-    n_threads=None,
-):
-    """Run the filter for every run over epochs ``t_s[1:]``, writing into the output arrays.
+    n_threads: int | None = None,
+) -> None:
+    """Run the filter for every run of ``problem`` over epochs ``t_s[1:]``, writing into
+    ``outputs`` (in place).
 
     Parameters
     ----------
-    model_id, params, length_m, time_s
-        The dynamics model (``dynamics.propagate``: ``model_id``, ``kernel_params``) and its
-        canonical units (m, s).
-    t_s
-        ``(K+1,)`` epochs, s; ``t_s[0]`` is the a-priori epoch.
-    y
-        ``(R, K, m)`` measurements per run at ``t_s[1:]`` (NaN: none).
-    sigma
-        ``(K, m)`` measurement noise sigmas.
-    obs_a, obs_b, obs_kind
-        ``(m,)`` per observable: the spacecraft at its two ends and its kind (``OBS_*``).
-    obs_est, obs_con
-        Per observable, the state indices of its estimated parameters and the indices of its
-        consider parameters: ``(m,)`` (one each at most, -1: none) or ``(m, E)``; with
-        ``obs_est_coef`` / ``obs_con_coef`` ``(m, E, 2)`` their partials (:func:`parameter_terms`;
-        default 1: constant additive biases). A clock drift on a range has the partial
-        ``t - t_s[0]``.
-    x0
-        ``(R, n)`` a-priori estimates.
-    P0, C0, B, b0
-        ``(n, n)`` a-priori covariance, ``(n, q)`` state-consider cross-covariance, ``(q, q)``
-        consider covariance and ``(q,)`` consider a-priori values.
-    q_value, q_form
-        ``(n_sc,)`` process noise per spacecraft, in the units of ``q_form`` (``Q_FORM_*``).
-    n_sub
-        Fixed DOP853 steps per epoch interval.
-    truth, true_params
-        ``(n_sc, K+1, 6)`` true states (SI) and ``(R, p)`` true estimated parameters.
-    divergence_sigma
-        A residual beyond this many sigmas of its innovation flags the run diverged.
-    err, sig, resid, nis, nees, status, fail_epoch
-        Outputs (preallocated, written in place): ``err`` and ``sig`` ``(R, K+1, n)``
-        estimate minus truth and ``sqrt(diag P)`` after each epoch's updates; ``resid`` and
-        ``nis`` ``(R, K, m)`` pre-fit residuals and their normalised squares; ``nees``
-        ``(R, K+1)`` over all estimated states; ``status`` ``(R,)`` int8 (``STATUS_*``);
-        ``fail_epoch`` ``(R,)`` the epoch where a run failed (-1 if none). A failed run's
-        outputs are NaN from that epoch on.
-    n_threads
+    model : FilterModel
+        The dynamics and measurement model, process noise, divergence threshold.
+    problem : FilterProblem
+        Grid, measurements, link ends, parameter terms, a-priori estimate and truth.
+    outputs : FilterOutputs
+        Preallocated (:meth:`FilterOutputs.allocate`) for the shapes of ``problem``.
+    n_threads : int, optional
         Numba threads to split the runs for (default: ``numba.get_num_threads()``); results
         do not depend on it.
+
+    Raises
+    ------
+    InputError
+        When ``outputs`` does not match ``problem`` (shapes, int8 status, int64 fail_epoch) or
+        ``model.process_noise`` has not one value per spacecraft.
 
     Notes
     -----
     Any layout of the per-run arrays works (e.g. slices of larger arrays, as
-    ``campaign.monte_carlo.run_campaign`` passes them); the work runs on ``numba`` threads.
-    The kernels use numpy's error model: a division by zero (an estimate at a primary's
-    centre, a link whose ends coincide) gives inf/NaN, which flags the run (integration failed
-    or diverged) instead of raising.
+    ``campaign.monte_carlo.run_campaign`` passes them with ``runs``); the work runs on
+    ``numba`` threads. The kernels use numpy's error model: a division by zero (an estimate at
+    a primary's centre, a link whose ends coincide) gives inf/NaN, which flags the run
+    (integration failed or diverged) instead of raising.
     """
-    est_idx, est_coef = parameter_terms(obs_est, obs_est_coef)
-    con_idx, con_coef = parameter_terms(obs_con, obs_con_coef)
+    model.check(problem)
+    outputs.check(problem)
+    kind = np.asarray(problem.observable_kind)
+    if np.any((kind != OBS_RANGE) & (kind != OBS_RANGE_RATE)):
+        raise InputError(
+            f"observable_kind must be OBS_RANGE ({OBS_RANGE}) or OBS_RANGE_RATE "
+            f"({OBS_RANGE_RATE}) for each observable, got {kind.tolist()}"
+        )
+    if problem.n_runs == 0:
+        return
     _run_filter_kernel(
-        model_id,
-        params,
-        length_m,
-        time_s,
-        t_s,
-        y,
-        sigma,
-        obs_a,
-        obs_b,
-        obs_kind,
-        est_idx,
-        est_coef,
-        con_idx,
-        con_coef,
-        x0,
-        P0,
-        C0,
-        B,
-        b0,
-        q_value,
-        q_form,
-        n_sub,
-        truth,
-        true_params,
-        divergence_sigma,
-        err,
-        sig,
-        resid,
-        nis,
-        nees,
-        status,
-        fail_epoch,
+        *_kernel_arguments(model, problem, outputs),
         numba.get_num_threads() if n_threads is None else int(n_threads),
     )

@@ -9,6 +9,9 @@ from scipy import stats
 
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.estimation import batch_filter as bf
+from liaison_cli.estimation.parameters import parameter_terms
+from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
+from liaison_cli.estimation.process_noise import ProcessNoiseForm
 from liaison_cli.measurements.simulate import (
     Observable,
     ObservableSpec,
@@ -43,6 +46,7 @@ def _campaign(
     if mode == "estimated":
         x0 = np.concatenate([x0, np.zeros((runs, 1))], axis=1)
         P0 = np.diag(np.concatenate([sd**2, [sigma_b**2]]))
+        C0 = np.zeros((13, 0))  # (n, q)
         obs_est = np.array([12])
         true_params = np.full((runs, 1), bias_m)
     elif mode in ("considered", "considered_zero"):
@@ -52,49 +56,49 @@ def _campaign(
     if p0_edit is not None:
         P0 = P0.copy()
         p0_edit(P0)
-    n = x0.shape[1]
-    K = t.size - 1
-    out = {
-        "err": np.empty((runs, K + 1, n)),
-        "sig": np.empty((runs, K + 1, n)),
-        "resid": np.empty((runs, K, 1)),
-        "nis": np.empty((runs, K, 1)),
-        "nees": np.empty((runs, K + 1)),
-        "status": np.empty(runs, np.int8),
-        "fail": np.empty(runs, np.int64),
-    }
-    bf.run_filter(
-        earth_moon.model_id,
-        earth_moon.kernel_params,
-        units.length_m,
-        units.time_s,
-        t,
-        y,
-        np.full((K, 1), SIGMA_RANGE_M),
-        np.array([0]),
-        np.array([1]),
-        np.array([bf.OBS_RANGE]),
-        obs_est,
-        obs_con,
-        x0,
-        P0,
-        C0,
-        B,
-        b0,
-        np.array([1e-9, 1e-9]),
-        bf.Q_FORM_PAPER,
-        1,
-        truth,
-        true_params,
-        1e3,
-        out["err"],
-        out["sig"],
-        out["resid"],
-        out["nis"],
-        out["nees"],
-        out["status"],
-        out["fail"],
+    model = FilterModel(
+        model_id=earth_moon.model_id,
+        kernel_params=earth_moon.kernel_params,
+        length_unit_m=units.length_m,
+        time_unit_s=units.time_s,
+        substeps=1,
+        process_noise_form=ProcessNoiseForm.PAPER,
+        process_noise=np.array([1e-9, 1e-9]),
+        residual_limit_sigma=1e3,
     )
+    est_idx, est_coef = parameter_terms(obs_est)
+    con_idx, con_coef = parameter_terms(obs_con)
+    K = t.size - 1
+    problem = FilterProblem(
+        t_s=t,
+        measurements=y,
+        measurement_sigma=np.full((K, 1), SIGMA_RANGE_M),
+        initiator=np.array([0]),
+        transponder=np.array([1]),
+        observable_kind=np.array([bf.OBS_RANGE]),
+        estimated_index=est_idx,
+        estimated_coef=est_coef,
+        considered_index=con_idx,
+        considered_coef=con_coef,
+        x0=x0,
+        P0=P0,
+        C0=C0,
+        B=B,
+        b0=b0,
+        truth=truth,
+        true_parameters=true_params,
+    )
+    outputs = FilterOutputs.allocate(problem)
+    bf.run_filter(model, problem, outputs)
+    out = {
+        "err": outputs.errors,
+        "sig": outputs.sigmas,
+        "resid": outputs.residuals,
+        "nis": outputs.nis,
+        "nees": outputs.nees,
+        "status": outputs.status,
+        "fail": outputs.fail_epoch,
+    }
     return out
 
 

@@ -4,16 +4,16 @@
 (one run per thread, one spacecraft at a time through ``integrate_fixed``, the dense Joseph
 form of estimation/kalman.py, full matrix products). The fast kernel reorders the arithmetic
 (SIMD lanes, grouped stage sums, upper triangles, sparse partials), so it agrees with the
-reference to rounding, not bit for bit. What "to rounding" means is set by the filter itself:
-moving every a-priori estimate by one ulp changes the reference's own outputs as much as the
-two kernels differ (on these two-hour arcs sigmas by 1e-10 to 2e-9 relative; over the 14-day
-paper arc by up to 3e-6, errors by 2 % of their sigmas: the filter amplifies last-bit
-differences). Each equivalence test measures that floor and allows ten times it.
+reference to rounding, not bit for bit. (The reference takes the problem as 30 positional
+arrays, as ``run_filter`` once did; ``_run_fast`` gives the same problem to today's typed
+``run_filter(FilterModel, FilterProblem, FilterOutputs)``.) What "to rounding" means is set by
+the filter itself: moving every a-priori estimate by one ulp changes the reference's own
+outputs as much as the two kernels differ (on these two-hour arcs sigmas by 1e-10 to 2e-9
+relative; over the 14-day paper arc by up to 3e-6, errors by 2 % of their sigmas: the filter
+amplifies last-bit differences). Each equivalence test measures that floor and allows ten times it.
 """
 
 from __future__ import annotations
-
-import functools
 
 import numba
 import numpy as np
@@ -22,6 +22,13 @@ import pytest
 from liaison_cli.dynamics import propagate as prop
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID
 from liaison_cli.estimation import batch_filter as bf
+from liaison_cli.estimation.parameters import parameter_terms
+from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
+from liaison_cli.estimation.process_noise import (
+    Q_FORM_CONTINUOUS,
+    Q_FORM_PAPER,
+    ProcessNoiseForm,
+)
 from liaison_cli.measurements.simulate import (
     Observable,
     ObservableSpec,
@@ -34,7 +41,8 @@ SIGMA_RANGE_M = 2.98  # paper Table radioparam, PN ranging
 SIGMA_RANGE_RATE_M_S = 1e-4
 
 # ---------------------------------------------------------------------------------------------
-# The reference kernel (the first implementation, kept verbatim apart from its name)
+# The reference kernel (the first implementation, kept verbatim apart from its name and its
+# link ends' names, initiator / transponder, once obs_a / obs_b)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -72,8 +80,8 @@ def _run_filter_reference(
     t_s,
     y,
     sigma,
-    obs_a,
-    obs_b,
+    initiator,
+    transponder,
     obs_kind,
     obs_est,
     obs_con,
@@ -190,7 +198,7 @@ def _run_filter_reference(
                             P[i, o + j] = v
                 for s in range(n_sc):
                     o = 6 * s
-                    if q_form == bf.Q_FORM_PAPER:
+                    if q_form == Q_FORM_PAPER:
                         s2 = q_value[s] * q_value[s]
                         qpp, qpv, qvv = dt**4 * s2 / 3.0, dt**3 * s2 / 2.0, dt**2 * s2
                     else:
@@ -210,8 +218,8 @@ def _run_filter_reference(
                         resid[r, k - 1, jo] = np.nan
                         nis[r, k - 1, jo] = np.nan
                         continue
-                    a = 6 * obs_a[jo]
-                    b = 6 * obs_b[jo]
+                    a = 6 * initiator[jo]
+                    b = 6 * transponder[jo]
                     for i in range(n):
                         H[i] = 0.0
                     dr0 = x[a] - x[b]
@@ -346,14 +354,15 @@ def _problem(
     mode="ekf",
     range_rate=False,
     gaps=False,
-    q_form=bf.Q_FORM_PAPER,
+    q_form=Q_FORM_PAPER,
     q_value=0.0,
     n_sub=1,
     bias_m=0.0,
     seed=3,
 ):
-    """Arguments of run_filter (a dict, in order) for a paper-like arc: truth without dynamics
-    error, LUMIO-LPF range (and range-rate) every 60 s, a-priori estimates drawn from P0."""
+    """Arguments of the reference kernel (a dict, in order) for a paper-like arc: truth without
+    dynamics error, LUMIO-LPF range (and range-rate) every 60 s, a-priori estimates drawn from
+    P0."""
     units = earth_moon.units
     t = np.arange(0.0, hours * 3600.0 + 1.0, 60.0)
     truth = prop.propagate(earth_moon, units.state_to_si(paper_states), t).states
@@ -383,6 +392,7 @@ def _problem(
         P0 = np.diag(np.concatenate([sd**2, [10.0**2]]))
         obs_est[0] = 12
         true_params = np.full((runs, 1), bias_m)
+        C0 = np.zeros((13, 0))  # (n, q)
     elif mode == "considered":
         C0, B, b0 = np.zeros((12, 1)), np.array([[10.0**2]]), np.array([0.5])
         obs_con[0] = 0
@@ -396,8 +406,8 @@ def _problem(
         "t_s": t,
         "y": y,
         "sigma": np.tile(sig_obs, (K, 1)),
-        "obs_a": np.zeros(m, np.int64),
-        "obs_b": np.ones(m, np.int64),
+        "initiator": np.zeros(m, np.int64),
+        "transponder": np.ones(m, np.int64),
         "obs_kind": np.array([bf.OBS_RANGE, bf.OBS_RANGE_RATE][:m], np.int64),
         "obs_est": obs_est,
         "obs_con": obs_con,
@@ -435,6 +445,67 @@ def _run(kernel, problem, *extra):
     return out
 
 
+_FORMS = {form.kernel_code: form for form in ProcessNoiseForm}
+
+
+def _typed(p):
+    """The reference's arguments ``p`` as run_filter's FilterModel, FilterProblem and
+    FilterOutputs (the same arrays: outputs written into ``p``'s)."""
+    model = FilterModel(
+        model_id=p["model_id"],
+        kernel_params=p["params"],
+        length_unit_m=p["length_m"],
+        time_unit_s=p["time_s"],
+        substeps=p["n_sub"],
+        process_noise_form=_FORMS[p["q_form"]],
+        process_noise=p["q_value"],
+        residual_limit_sigma=p["divergence_sigma"],
+    )
+    est_idx, est_coef = parameter_terms(p["obs_est"])
+    con_idx, con_coef = parameter_terms(p["obs_con"])
+    problem = FilterProblem(
+        t_s=p["t_s"],
+        measurements=p["y"],
+        measurement_sigma=p["sigma"],
+        initiator=p["initiator"],
+        transponder=p["transponder"],
+        observable_kind=p["obs_kind"],
+        estimated_index=est_idx,
+        estimated_coef=est_coef,
+        considered_index=con_idx,
+        considered_coef=con_coef,
+        x0=p["x0"],
+        P0=p["P0"],
+        C0=p["C0"],
+        B=p["B"],
+        b0=p["b0"],
+        truth=p["truth"],
+        true_parameters=p["true_params"],
+    )
+    outputs = FilterOutputs(
+        errors=p["err"],
+        sigmas=p["sig"],
+        residuals=p["resid"],
+        nis=p["nis"],
+        nees=p["nees"],
+        status=p["status"],
+        fail_epoch=p["fail"],
+    )
+    return model, problem, outputs
+
+
+def _call_fast(p, n_threads=None):
+    """run_filter on the reference's arguments ``p``, in place."""
+    bf.run_filter(*_typed(p), n_threads=n_threads)
+
+
+def _run_fast(problem, n_threads=None):
+    """The fast kernel's outputs on ``problem`` (fresh output arrays)."""
+    out = _fresh_outputs(problem)
+    _call_fast(out, n_threads)
+    return out
+
+
 def _differences(a, b):
     """Largest differences of outputs ``a`` from ``b``: sigmas relative, errors and residuals in
     units of their sigmas, NEES and NIS absolute (over the entries finite in ``b``)."""
@@ -468,7 +539,7 @@ def _check_equivalent(problem):
     moved = dict(problem)
     moved["x0"] = np.nextafter(problem["x0"], np.inf)
     floor = _differences(_run(_run_filter_reference, moved), ref)
-    fast = _run(bf.run_filter, problem)
+    fast = _run_fast(problem)
     np.testing.assert_array_equal(fast["status"], ref["status"])
     np.testing.assert_array_equal(fast["fail"], ref["fail"])
     for k in ("err", "sig", "resid", "nis", "nees"):
@@ -495,7 +566,7 @@ def _check_equivalent(problem):
             "mode": "considered",
             "bias_m": 5.0,
             "range_rate": True,
-            "q_form": bf.Q_FORM_CONTINUOUS,
+            "q_form": Q_FORM_CONTINUOUS,
             "q_value": 1e-12,
         },
     ],
@@ -539,9 +610,9 @@ def test_grouping_and_layout_do_not_change_results(earth_moon, paper_states):
     """Bit-identical outputs whatever the thread count (hence grouping), whether runs come one
     call at a time, and for non-contiguous inputs and outputs (slices of larger arrays)."""
     problem = _problem(earth_moon, paper_states, runs=9, hours=1.0, mode="estimated", bias_m=3.0)
-    base = _run(functools.partial(bf.run_filter, n_threads=2), problem)
+    base = _run_fast(problem, n_threads=2)
     for n_threads in (1, 3, 8):
-        other = _run(functools.partial(bf.run_filter, n_threads=n_threads), problem)
+        other = _run_fast(problem, n_threads)
         for k in _OUTPUTS:
             np.testing.assert_array_equal(other[k], base[k], err_msg=f"{k}, {n_threads} threads")
     one_by_one = _fresh_outputs(problem)
@@ -549,7 +620,7 @@ def test_grouping_and_layout_do_not_change_results(earth_moon, paper_states):
         args = dict(one_by_one)
         for k in ("y", "x0", "true_params", *_OUTPUTS):
             args[k] = one_by_one[k][r : r + 1]
-        bf.run_filter(*args.values())
+        _call_fast(args)
     for k in _OUTPUTS:
         np.testing.assert_array_equal(one_by_one[k], base[k], err_msg=k)
     strided = dict(problem)
@@ -558,7 +629,7 @@ def test_grouping_and_layout_do_not_change_results(earth_moon, paper_states):
         wide[k] = np.repeat(problem[k], 2, axis=0)  # runs at even rows: non-contiguous views
         strided[k] = wide[k][::2]
     assert not strided["y"].flags.c_contiguous
-    bf.run_filter(*strided.values())
+    _call_fast(strided)
     for k in _OUTPUTS:
         np.testing.assert_array_equal(wide[k][::2], base[k], err_msg=k)
 

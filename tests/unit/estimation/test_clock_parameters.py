@@ -17,12 +17,15 @@ from liaison_cli.campaign.monte_carlo import (
     CampaignSetup,
     FilterSettings,
     MonteCarloSettings,
+    filter_model,
+    filter_problem,
     model_parameters,
     prepare_campaign,
 )
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.estimation import batch_filter as bf
 from liaison_cli.estimation.kalman import consider_update, update
+from liaison_cli.estimation.problem import FilterOutputs
 from liaison_cli.measurements.crosslink import predict_range, predict_range_rate
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
 
@@ -72,9 +75,9 @@ def test_clock_parameters_and_their_partials(earth_moon, paper_states):
     assert (drift.name, drift.unit) == ("link.clock_drift", "m/s")
     assert drift.terms == ((0, 0.0, 1.0), (1, 1.0, 0.0))
     inp = prepare_campaign(setup, n_runs=2, seed=3)
-    np.testing.assert_array_equal(inp.obs_est, [[12, 13], [13, -1]])
-    np.testing.assert_array_equal(inp.obs_est_coef[0], [[1.0, 0.0], [0.0, 1.0]])
-    np.testing.assert_array_equal(inp.obs_est_coef[1, 0], [1.0, 0.0])
+    np.testing.assert_array_equal(inp.estimated_index, [[12, 13], [13, -1]])
+    np.testing.assert_array_equal(inp.estimated_coef[0], [[1.0, 0.0], [0.0, 1.0]])
+    np.testing.assert_array_equal(inp.estimated_coef[1, 0], [1.0, 0.0])
     np.testing.assert_array_equal(inp.true_params, [[OFFSET_M, DRIFT_M_S]] * 2)
     # the measurements carry the clock: noise-free part = geometry + offset + drift t
     t = inp.t_meas
@@ -105,14 +108,14 @@ def _dense_reference(earth_moon, inp, run):
             H = np.zeros((1, n))
             H[0, 6:12], H[0, :6] = pred.partials_a, pred.partials_b
             N = np.zeros((1, q))
-            for e in range(inp.obs_est.shape[1]):
-                if inp.obs_est[j, e] >= 0:
-                    c0, c1 = inp.obs_est_coef[j, e]
-                    H[0, inp.obs_est[j, e]] += c0 + c1 * dt
-            for e in range(inp.obs_con.shape[1]):
-                if inp.obs_con[j, e] >= 0:
-                    c0, c1 = inp.obs_con_coef[j, e]
-                    N[0, inp.obs_con[j, e]] += c0 + c1 * dt
+            for e in range(inp.estimated_index.shape[1]):
+                if inp.estimated_index[j, e] >= 0:
+                    c0, c1 = inp.estimated_coef[j, e]
+                    H[0, inp.estimated_index[j, e]] += c0 + c1 * dt
+            for e in range(inp.considered_index.shape[1]):
+                if inp.considered_index[j, e] >= 0:
+                    c0, c1 = inp.considered_coef[j, e]
+                    N[0, inp.considered_index[j, e]] += c0 + c1 * dt
             h = pred.value + H[0, 12:] @ x[12:]
             innovation = np.array([inp.y[run, k - 1, j] - h - N[0] @ inp.b0])
             R = np.array([[inp.sigma[k - 1, j] ** 2]])
@@ -137,44 +140,10 @@ def test_kernel_agrees_with_dense_numpy_filter(earth_moon, paper_states, strateg
     n = inp.x0.shape[1]
     assert n == (14 if strategy is BiasStrategy.ESTIMATED else 12)
     assert inp.B.shape == ((0, 0) if strategy is BiasStrategy.ESTIMATED else (2, 2))
-    K = inp.t_meas.size
-    err, sig = np.empty((2, K + 1, n)), np.empty((2, K + 1, n))
-    resid, nis = np.empty((2, K, 2)), np.empty((2, K, 2))
-    nees, status, fail = np.empty((2, K + 1)), np.empty(2, np.int8), np.empty(2, np.int64)
-    bf.run_filter(
-        earth_moon.model_id,
-        earth_moon.kernel_params,
-        earth_moon.units.length_m,
-        earth_moon.units.time_s,
-        inp.t_all,
-        inp.y,
-        inp.sigma,
-        inp.obs_a,
-        inp.obs_b,
-        inp.kind,
-        inp.obs_est,
-        inp.obs_con,
-        inp.x0,
-        inp.P0,
-        inp.C0,
-        inp.B,
-        inp.b0,
-        inp.q_value,
-        inp.q_form,
-        1,
-        inp.truth,
-        inp.true_params,
-        1e3,
-        err,
-        sig,
-        resid,
-        nis,
-        nees,
-        status,
-        fail,
-        obs_est_coef=inp.obs_est_coef,
-        obs_con_coef=inp.obs_con_coef,
-    )
+    problem = filter_problem(inp)
+    outputs = FilterOutputs.allocate(problem)
+    bf.run_filter(filter_model(setup, inp), problem, outputs)
+    err, sig, status = outputs.errors, outputs.sigmas, outputs.status
     assert np.all(status == bf.STATUS_OK)
     for run in range(2):
         ref_err, ref_sig = _dense_reference(earth_moon, inp, run)
@@ -188,4 +157,4 @@ def test_clock_changes_nothing_when_absent(earth_moon, paper_states):
     plain = dataclasses.replace(setup, clocks=())
     inp = prepare_campaign(plain, n_runs=2, seed=3)
     assert inp.x0.shape[1] == 12 and inp.parameters == ()
-    np.testing.assert_array_equal(inp.obs_est, [[-1], [-1]])
+    np.testing.assert_array_equal(inp.estimated_index, [[-1], [-1]])
