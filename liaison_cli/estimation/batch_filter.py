@@ -27,6 +27,7 @@ import numpy as np
 
 from liaison_cli.dynamics.propagate import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
 from liaison_cli.errors import InputError
+from liaison_cli.estimation.consistency import nees_lanes
 from liaison_cli.estimation.parameters import parameter_terms
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
@@ -43,47 +44,6 @@ STATUS_DIVERGED = int(RunStatus.DIVERGED)
 _H_DYN = 12  # nonzero state partials of one measurement (range-rate), before its parameters
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
 RUN_LANES = 4
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _nees_lanes(P, e, L, d, z, out):
-    """``out[l] = e[l]^T P[l]^-1 e[l]`` for the ``nl`` covariances ``P`` (nl, n, n) (lower
-    triangles used) and errors ``e`` (nl, n), by Cholesky; -1.0 where ``P[l]`` is not positive
-    definite.
-
-    The factorisations run interleaved, lane innermost: each is one long dependency chain, so
-    side by side they keep the floating-point units busy. Workspace: ``L`` (n, n, >= nl) the
-    factors, ``d`` (n, >= nl) the reciprocals of their diagonals, ``z`` (n, >= nl) the forward
-    substitutions; ``out`` (>= nl,).
-    """
-    nl, n = P.shape[0], P.shape[1]
-    for lane in range(nl):
-        out[lane] = 0.0
-    for i in range(n):
-        for j in range(i + 1):
-            for lane in range(nl):
-                s = P[lane, i, j]
-                for k in range(j):
-                    s -= L[i, k, lane] * L[j, k, lane]
-                if i == j:
-                    if not s > 0.0:
-                        out[lane] = -1.0
-                    L[i, i, lane] = np.sqrt(s)
-                    d[i, lane] = 1.0 / L[i, i, lane]
-                else:
-                    L[i, j, lane] = s * d[j, lane]
-    for i in range(n):
-        for lane in range(nl):
-            s = e[lane, i]
-            for k in range(i):
-                s -= L[i, k, lane] * z[k, lane]
-            z[i, lane] = s * d[i, lane]
-    for lane in range(nl):
-        if out[lane] == 0.0:
-            total = 0.0
-            for i in range(n):
-                total += z[i, lane] * z[i, lane]
-            out[lane] = total
 
 
 @numba.njit(cache=True)
@@ -240,21 +200,22 @@ def _covariance_broken(P):
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
 @numba.njit(cache=True, error_model="numpy")
-def _measurement_update(x, P, C, B, meas, h, R, H, N, divergence_sigma, work):
-    """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the sparse
-    partials ``H = (hidx, hval, nh)`` and ``N = (cidx, cval, nc)`` (``nc = 0``: nothing
-    considered) and noise variance ``R``; ``work = (u, Kg, hC)``, ``(n,)``, ``(n,)``, ``(q,)``.
+def _measurement_update(
+    x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
+):
+    """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the pre-fit
+    residual ``nu``, the sparse partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval,
+    nc``; ``nc = 0``: nothing considered) and noise variance ``R``; ``u``, ``Kg`` (n,), ``hC``
+    (q,) workspace. (Arrays, not tuples of them: unpacking a tuple costs reference counts on
+    every call, measurably in this innermost call.)
 
     With ``u = P H^T + C N^T``, ``S = H P H^T + 2 H C N^T + N B N^T + R`` and ``K = u / S``, the
     Joseph form ``(I - K H) P (I - K H)^T - (I - K H) C N^T K^T - K N C^T (I - K H)^T +
     K (N B N^T + R) K^T`` expands to ``P - K u^T - u K^T + S K K^T`` (for any gain K: the
     form keeps its first-order insensitivity to gain errors); ``C <- (I - K H) C - K N B``.
-    Returns ``(nu, S, ok)``: ``ok`` is False, and nothing is updated, when S is not a positive
+    Returns ``(S, ok)``: ``ok`` is False, and nothing is updated, when S is not a positive
     finite number or ``|nu| > divergence_sigma sqrt(S)``.
     """
-    hidx, hval, nh = H
-    cidx, cval, nc = N
-    u, Kg, hC = work
     n = P.shape[0]
     q = C.shape[1]
     nbn = 0.0
@@ -279,11 +240,10 @@ def _measurement_update(x, P, C, B, meas, h, R, H, N, divergence_sigma, work):
         for i in range(n):
             u[i] += C[i, cidx[a]] * cval[a]
     S = hph + 2.0 * hcn + nbn + R
-    nu = meas - h
     if not (S > 0.0) or not np.isfinite(S):
-        return nu, S, False
+        return S, False
     if abs(nu) > divergence_sigma * np.sqrt(S):
-        return nu, S, False
+        return S, False
     for i in range(n):
         Kg[i] = u[i] / S
     for i in range(n):
@@ -307,15 +267,16 @@ def _measurement_update(x, P, C, B, meas, h, R, H, N, divergence_sigma, work):
                 C[i, j] -= Kg[i] * hC[j]
     for i in range(n):
         x[i] += Kg[i] * nu
-    return nu, S, True
+    return S, True
 
 
 # ---------------------------------------------------------------------------------------------
-# The kernel's steps (numba.njit(inline="always"): inlined into the kernel's IR, so the kernel
-# compiles as one function, as it was written before it was carved; docs/design/numba.md)
+# The kernel's steps: numba.njit(inline="always"), inlined into the kernel's IR, so that it
+# compiles as the one function it was before it was carved (as plain njit calls the kernel was
+# 7-12 % slower; docs/design/numba.md, "The filter kernel's steps")
 # ---------------------------------------------------------------------------------------------
 
-_STEP = {"cache": True, "error_model": "numpy"}
+_STEP = {"cache": True, "error_model": "numpy", "inline": "always"}
 
 
 @numba.njit(**_STEP)
@@ -338,7 +299,7 @@ def _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch):
 
 
 @numba.njit(**_STEP)
-def _propagate_group(dynamics, t0, t1, xs, Phi, active, idle_state, lanes):
+def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
     """Propagate every active run's spacecraft estimates from ``t0`` to ``t1`` (nondimensional
     times) and write their SI STMs, (run, spacecraft) pairs side by side in the propagator's
     lanes.
@@ -346,11 +307,17 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, idle_state, lanes):
     ``dynamics = (model_id, kernel_params, n_sub, scale, ratio)``: ``scale`` (6,) the SI size
     of one nondimensional unit of each state component, ``ratio`` (6, 6) ``scale[i] /
     scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place; ``Phi`` (nr, n_sc, 6,
-    6) out; ``active`` (nr,); ``idle_state`` (6,) SI, any finite state for an idle lane;
-    ``lanes = (Y, Kst, S)`` the lanes' workspace.
+    6) out; ``active`` (nr,); ``truth[0, k - 1]`` (SI) starts an idle lane (any finite state
+    will do); ``lanes = (Y, Kst, S)`` the lanes' workspace.
     """
-    model_id, params, n_sub, scale, ratio = dynamics
-    Y, Kst, S = lanes
+    model_id, params, n_sub, scale, ratio = (
+        dynamics[0],
+        dynamics[1],
+        dynamics[2],
+        dynamics[3],
+        dynamics[4],
+    )  # indexing, not unpacking: see _update_runs
+    Y, Kst, S = lanes[0], lanes[1], lanes[2]
     n_sc = Phi.shape[1]
     n_traj = xs.shape[0] * n_sc
     n_batches = (n_traj + LANES - 1) // LANES
@@ -366,7 +333,7 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, idle_state, lanes):
                 if use:
                     Y[i * LANES + lane] = xs[rr, 6 * s + i] / scale[i]
                 else:  # an idle lane: any finite state will do
-                    Y[i * LANES + lane] = idle_state[i] / scale[i]
+                    Y[i * LANES + lane] = truth[0, k - 1, i] / scale[i]
             for i in range(36):
                 Y[(6 + i) * LANES + lane] = 0.0
             for i in range(6):
@@ -387,70 +354,83 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, idle_state, lanes):
 
 
 @numba.njit(**_STEP)
-def _predict(x, P, C, Phi, Qs, T, V):
-    """Time update of one run: ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (``Phi`` (n_sc, 6, 6),
-    ``Qs`` (n_sc, 3) of :func:`~liaison_cli.estimation.process_noise.process_noise_terms`;
-    ``T`` (6, 6), ``V`` (6,) workspace). Returns ``STATUS_INTEGRATION_FAILED``, and updates
-    nothing, when the propagated estimate ``x`` is not finite, else ``STATUS_OK``."""
-    if not _all_finite(x):
-        return STATUS_INTEGRATION_FAILED
-    _time_update(P, C, Phi, Phi.shape[0], T, V)
-    add_process_noise(P, Qs)
-    return STATUS_OK
+def _update_runs(group, Qs, B, b0, data, r0, k, links, dt_ref, divergence_sigma, work, book):
+    """Time and measurement updates of the group's active runs at epoch ``k`` (``t_s[k]``).
+    Returns the number of runs failed.
 
+    Per run: a propagated estimate not finite fails the run (``STATUS_INTEGRATION_FAILED``);
+    else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (:func:`_time_update`, then
+    :func:`~liaison_cli.estimation.process_noise.add_process_noise`), then the measurements one
+    scalar at a time; one that :func:`_measurement_update` refuses fails the run
+    (``STATUS_DIVERGED``) there, the rest of its epoch left as it was.
 
-@numba.njit(**_STEP)
-def _measurement_updates(x, P, C, B, b0, y, sigma, links, dt_ref, divergence_sigma, work):
-    """Process one run's measurements of one epoch, one scalar at a time.
+    ``group = (xs, Ps, Cs, Phi, active)``: the group's estimates (nr, n), covariances (nr, n,
+    n), cross-covariances (nr, n, q), STMs (nr, n_sc, 6, 6) and active flags (nr,); ``Qs``
+    (n_sc, 3) of :func:`~liaison_cli.estimation.process_noise.process_noise_terms`; ``book =
+    (status, fail_epoch)`` the outputs' (R,); ``B`` (q, q), ``b0`` (q,) the consider
+    covariance and a-priori values; ``data = (y, sigma, resid, nis)``: the problem's
+    measurements (R, K, m) (NaN: none) and noise sigmas (K, m), units of each observable, and
+    the outputs' pre-fit residuals and their normalised squares (R, K, m), written at ``[r, k -
+    1]`` (NaN where no measurement); ``links = (initiator, transponder, kind, est_idx,
+    est_coef, con_idx, con_coef)`` the observables (FilterProblem); ``dt_ref`` s since the
+    a-priori epoch; ``work = (hidx, hval, cidx, cval, u, Kg, hC, T, V)`` workspace.
 
-    ``y``, ``sigma`` (m,) the measurements (NaN: none) and their noise sigmas (units of each
-    observable); ``links = (initiator, transponder, kind, est_idx, est_coef, con_idx,
-    con_coef)`` the observables (FilterProblem); ``dt_ref`` s since the a-priori epoch;
-    ``work = (hidx, hval, cidx, cval, update_work, resid, nis)`` with ``resid``, ``nis`` (m,)
-    the pre-fit residuals and their normalised squares, written (NaN where no measurement).
-    Returns ``STATUS_DIVERGED`` at the first measurement :func:`_measurement_update` refuses
-    (the rest of the epoch is left as it was), else ``STATUS_OK``.
+    Tuples are indexed, not unpacked, and none is nested: numba's parfor array analysis mixed
+    up the shapes of either in an inlined step with the kernel's ("Dimension mismatch").
     """
-    initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef = links
-    hidx, hval, cidx, cval, update_work, resid, nis = work
-    for jo in range(y.shape[0]):
-        meas = y[jo]
-        if not np.isfinite(meas):
-            resid[jo] = np.nan
-            nis[jo] = np.nan
+    xs, Ps, Cs, Phi, active = group[0], group[1], group[2], group[3], group[4]
+    status, fail_epoch = book[0], book[1]
+    y, sigma, resid, nis = data[0], data[1], data[2], data[3]
+    initiator, transponder, kind = links[0], links[1], links[2]
+    est_idx, est_coef, con_idx, con_coef = links[3], links[4], links[5], links[6]
+    hidx, hval, cidx, cval = work[0], work[1], work[2], work[3]
+    u, Kg, hC, T, V = work[4], work[5], work[6], work[7], work[8]
+    n_sc = Phi.shape[1]
+    n_failed = 0
+    for rr in range(xs.shape[0]):
+        if not active[rr]:
             continue
-        h, nh = _measurement_partial(
-            x,
-            6 * initiator[jo],
-            6 * transponder[jo],
-            kind[jo],
-            est_idx[jo],
-            est_coef[jo],
-            dt_ref,
-            hidx,
-            hval,
-        )
-        nb, nc = _consider_terms(con_idx[jo], con_coef[jo], dt_ref, b0, cidx, cval)
-        h += nb
-        R = sigma[jo] * sigma[jo]
-        nu, S_nu, ok = _measurement_update(
-            x,
-            P,
-            C,
-            B,
-            meas,
-            h,
-            R,
-            (hidx, hval, nh),
-            (cidx, cval, nc),
-            divergence_sigma,
-            update_work,
-        )
-        if not ok:
-            return STATUS_DIVERGED
-        resid[jo] = nu
-        nis[jo] = nu * nu / S_nu
-    return STATUS_OK
+        r = r0 + rr
+        x = xs[rr]
+        P = Ps[rr]
+        C = Cs[rr]
+        if not _all_finite(x):
+            _fail_run(status, fail_epoch, active, r, rr, k, STATUS_INTEGRATION_FAILED)
+            n_failed += 1
+            continue
+        _time_update(P, C, Phi[rr], n_sc, T, V)
+        add_process_noise(P, Qs)
+        for jo in range(y.shape[2]):
+            meas = y[r, k - 1, jo]
+            if not np.isfinite(meas):
+                resid[r, k - 1, jo] = np.nan
+                nis[r, k - 1, jo] = np.nan
+                continue
+            h, nh = _measurement_partial(
+                x,
+                6 * initiator[jo],
+                6 * transponder[jo],
+                kind[jo],
+                est_idx[jo],
+                est_coef[jo],
+                dt_ref,
+                hidx,
+                hval,
+            )
+            nb, nc = _consider_terms(con_idx[jo], con_coef[jo], dt_ref, b0, cidx, cval)
+            h += nb
+            R = sigma[k - 1, jo] * sigma[k - 1, jo]
+            nu = meas - h
+            S_nu, ok = _measurement_update(
+                x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
+            )
+            if not ok:
+                _fail_run(status, fail_epoch, active, r, rr, k, STATUS_DIVERGED)
+                n_failed += 1
+                break
+            resid[r, k - 1, jo] = nu
+            nis[r, k - 1, jo] = nu * nu / S_nu
+    return n_failed
 
 
 @numba.njit(**_STEP)
@@ -487,9 +467,10 @@ def _fail_run(status, fail_epoch, active, r, rr, k, code):
 def _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, lanes):
     """Write the NEES ``es^T P^-1 es`` of the group's active runs at epoch ``k`` into ``nees``
     (R, K+1), failing (``STATUS_DIVERGED``) a run whose covariance is lost; ``lanes = (L, d,
-    z, out)`` the workspace of :func:`_nees_lanes`. Returns the number of runs failed."""
-    LL, dL, zL, nees_out = lanes
-    _nees_lanes(Ps, es, LL, dL, zL, nees_out)  # failed runs' lanes: computed, unused
+    z, out)`` the workspace of :func:`~liaison_cli.estimation.consistency.nees_lanes`.
+    Returns the number of runs failed."""
+    LL, dL, zL, nees_out = lanes[0], lanes[1], lanes[2], lanes[3]  # see _update_runs
+    nees_lanes(Ps, es, LL, dL, zL, nees_out)  # failed runs' lanes: computed, unused
     n_failed = 0
     for rr in range(Ps.shape[0]):
         if not active[rr]:
@@ -544,10 +525,22 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
     lanes of the propagator. The grouping does not change any result: runs are independent,
     every lane is integrated alike.
     """
-    model_id, params, length_m, time_s, n_sub, q_form, q_value, divergence_sigma = model
-    t_s, y, sigma, initiator, transponder, kind = problem[:6]
-    est_idx, est_coef, con_idx, con_coef, x0, P0, C0, B, b0, truth, true_params = problem[6:]
-    err, sig, resid, nis, nees, status, fail_epoch = outputs
+    # No tuple unpacking of four or more names here (Python compiles three or fewer without a
+    # tuple): numba's parfor array analysis confused the temporaries of such unpacking with
+    # those of the inlined steps ("Dimension mismatch").
+    model_id, params, n_sub = model.model_id, model.params, model.n_sub
+    length_m, time_s, divergence_sigma = model.length_m, model.time_s, model.divergence_sigma
+    q_form, q_value = model.q_form, model.q_value
+    t_s, y, sigma = problem.t_s, problem.measurements, problem.measurement_sigma
+    initiator, transponder, kind = problem.initiator, problem.transponder, problem.observable_kind
+    est_idx, est_coef = problem.estimated_index, problem.estimated_coef
+    con_idx, con_coef = problem.considered_index, problem.considered_coef
+    x0, P0, C0 = problem.x0, problem.P0, problem.C0
+    B, b0, truth = problem.B, problem.b0, problem.truth
+    true_params = problem.true_parameters
+    err, sig, resid = outputs.errors, outputs.sigmas, outputs.residuals
+    nis, nees = outputs.nis, outputs.nees
+    status, fail_epoch = outputs.status, outputs.fail_epoch
     n_runs = y.shape[0]
     n_epochs = t_s.shape[0] - 1
     n = x0.shape[1]
@@ -571,44 +564,36 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         Cs = np.empty((nr, n, q))
         Phi = np.empty((nr, n_sc, 6, 6))
         active = np.ones(nr, dtype=np.bool_)
+        group = (xs, Ps, Cs, Phi, active)
+        book = (status, fail_epoch)
         dynamics = (model_id, params, n_sub, scale, ratio)
         lanes = (np.empty(42 * LANES), np.empty((13, 42 * LANES)), np.zeros(LANE_SCRATCH_SIZE))
         T = np.empty((6, 6))
         Qs = np.empty((n_sc, 3))
         V = np.empty(6)
+        data = (y, sigma, resid, nis)
         links = (initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef)
         hidx = np.empty(_H_DYN + est_idx.shape[1], dtype=np.int64)
         hval = np.empty(_H_DYN + est_idx.shape[1])
         cidx = np.empty(con_idx.shape[1], dtype=np.int64)
         cval = np.empty(con_idx.shape[1])
-        update_work = (np.empty(n), np.empty(n), np.empty(q))
+        work = (hidx, hval, cidx, cval, np.empty(n), np.empty(n), np.empty(q), T, V)
         es = np.zeros((nr, n))
-        nees_lanes = (np.empty((n, n, nr)), np.empty((n, nr)), np.empty((n, nr)), np.empty(nr))
+        nees_work = (np.empty((n, n, nr)), np.empty((n, nr)), np.empty((n, nr)), np.empty(nr))
         _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch)
         n_active = nr
         for k in range(n_epochs + 1):
             if k > 0:
                 t0 = t_s[k - 1] / time_s  # nondimensional
                 t1 = t_s[k] / time_s
-                _propagate_group(dynamics, t0, t1, xs, Phi, active, truth[0, k - 1], lanes)
+                _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes)
                 process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
                 dt_ref = t_s[k] - t_s[0]
-                for rr in range(nr):
-                    if not active[rr]:
-                        continue
-                    r = r0 + rr
-                    code = _predict(xs[rr], Ps[rr], Cs[rr], Phi[rr], Qs, T, V)
-                    if code == STATUS_OK:
-                        work = (hidx, hval, cidx, cval, update_work, resid[r, k - 1], nis[r, k - 1])
-                        code = _measurement_updates(
-                            xs[rr], Ps[rr], Cs[rr], B, b0, y[r, k - 1], sigma[k - 1], links,
-                            dt_ref, divergence_sigma, work,
-                        )  # fmt: skip
-                    if code != STATUS_OK:
-                        _fail_run(status, fail_epoch, active, r, rr, k, code)
-                        n_active -= 1
+                n_active -= _update_runs(
+                    group, Qs, B, b0, data, r0, k, links, dt_ref, divergence_sigma, work, book
+                )
             _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig)
-            n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_lanes)
+            n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_work)
             if n_active == 0:
                 break
         _blank_failed_runs(r0, nr, status, fail_epoch, err, sig, resid, nis, nees)
