@@ -730,10 +730,12 @@ def run_filter(
     model.check(problem)
     outputs.check(problem)
     kind = np.asarray(problem.observable_kind)
-    if np.any((kind != OBS_RANGE) & (kind != OBS_RANGE_RATE)):
+    known = (OBS_RANGE, OBS_RANGE_RATE, OBS_RANGE_LIGHT_TIME)
+    if not np.all(np.isin(kind, known)):
         raise InputError(
-            f"observable_kind must be OBS_RANGE ({OBS_RANGE}) or OBS_RANGE_RATE "
-            f"({OBS_RANGE_RATE}) for each observable, got {kind.tolist()}"
+            f"observable_kind must be OBS_RANGE ({OBS_RANGE}), OBS_RANGE_RATE "
+            f"({OBS_RANGE_RATE}) or OBS_RANGE_LIGHT_TIME ({OBS_RANGE_LIGHT_TIME}) for each "
+            f"observable, got {kind.tolist()}"
         )
     if problem.n_runs == 0:
         return

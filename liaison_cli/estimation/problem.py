@@ -104,8 +104,8 @@ class FilterProblem:
         ``(m,)`` int64: the spacecraft (index into ``truth``) at each end of each observable's
         link: the one that starts a two-way measurement and the one that turns it around.
     observable_kind : np.ndarray
-        ``(m,)`` int64: ``batch_filter.OBS_RANGE`` or ``OBS_RANGE_RATE`` (checked by
-        ``run_filter``).
+        ``(m,)`` int64: ``batch_filter.OBS_RANGE``, ``OBS_RANGE_RATE`` or
+        ``OBS_RANGE_LIGHT_TIME`` (measurements/kernels.py codes; checked by ``run_filter``).
     estimated_index, estimated_coef : np.ndarray
         ``(m, E)`` int64 state index of each estimated-parameter term of each observable (-1:
         none) and ``(m, E, 2)`` its partial ``coef[..., 0] + coef[..., 1] (t - t_s[0])`` (1 and
