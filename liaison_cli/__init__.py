@@ -18,19 +18,43 @@ __version__ = "0.1.0"
 NUMBA_CACHE_ENV = "NUMBA_CACHE_DIR"
 
 
+def source_fingerprint(root: str | None = None) -> str:
+    """Return 16 hex digits of SHA-256 over the version and every ``.py`` file of the package
+    (relative path and contents, in path order; ``root``: the package directory, by default
+    this one).
+
+    numba's cache checks only the file that defines a kernel (its modification time and
+    size), while the filter kernel inlines helpers from other modules (process noise, NEES,
+    the measurement model): after an edit of one of those alone a cached kernel would be
+    stale and silently give the old numbers. Caching under this fingerprint makes any change
+    of any source a fresh cache. About 5 ms per import.
+    """
+    import hashlib
+    from pathlib import Path
+
+    root = Path(root) if root is not None else Path(__file__).resolve().parent
+    digest = hashlib.sha256(__version__.encode())
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def numba_cache_dir() -> str:
     """Return the directory numba caches liaison's compiled kernels in.
 
-    ``$NUMBA_CACHE_DIR`` when the user set it; otherwise ``<user cache dir>/liaison/numba``
-    (platformdirs: ``~/.cache/liaison/numba`` on Linux, ``~/Library/Caches/liaison/numba`` on
-    macOS, ``%LOCALAPPDATA%\\liaison\\Cache\\numba`` on Windows).
+    ``$NUMBA_CACHE_DIR`` when the user set it (used as given: the user then owns staleness);
+    otherwise ``<user cache dir>/liaison/numba/<source fingerprint>`` (platformdirs:
+    ``~/.cache/liaison/numba/...`` on Linux, ``~/Library/Caches/liaison/numba/...`` on macOS,
+    ``%LOCALAPPDATA%\\liaison\\Cache\\numba\\...`` on Windows; :func:`source_fingerprint`).
     """
     given = _os.environ.get(NUMBA_CACHE_ENV)
     if given:
         return given
     import platformdirs
 
-    return _os.path.join(platformdirs.user_cache_dir("liaison", appauthor=False), "numba")
+    base = _os.path.join(platformdirs.user_cache_dir("liaison", appauthor=False), "numba")
+    return _os.path.join(base, source_fingerprint())
 
 
 def _configure_numba_cache() -> None:
