@@ -20,6 +20,7 @@ sparse measurement partial; docs/design/filters.md), which is the EKF update whe
 
 from __future__ import annotations
 
+import dataclasses
 from typing import NamedTuple
 
 import numba
@@ -628,38 +629,15 @@ class _KernelModel(NamedTuple):
     divergence_sigma: float
 
 
-class _KernelProblem(NamedTuple):
-    """:class:`FilterProblem` as the kernel takes it (its fields, in its order)."""
-
-    t_s: np.ndarray
-    measurements: np.ndarray
-    measurement_sigma: np.ndarray
-    initiator: np.ndarray
-    transponder: np.ndarray
-    observable_kind: np.ndarray
-    estimated_index: np.ndarray
-    estimated_coef: np.ndarray
-    considered_index: np.ndarray
-    considered_coef: np.ndarray
-    x0: np.ndarray
-    P0: np.ndarray
-    C0: np.ndarray
-    B: np.ndarray
-    b0: np.ndarray
-    truth: np.ndarray
-    true_parameters: np.ndarray
-
-
-class _KernelOutputs(NamedTuple):
-    """:class:`FilterOutputs` as the kernel takes it (its fields, in its order)."""
-
-    errors: np.ndarray
-    sigmas: np.ndarray
-    residuals: np.ndarray
-    nis: np.ndarray
-    nees: np.ndarray
-    status: np.ndarray
-    fail_epoch: np.ndarray
+#: :class:`FilterProblem` as the kernel takes it: a namedtuple (which numba unboxes) of its
+#: fields, in its order, derived from the dataclass so that the two cannot drift apart.
+_KernelProblem = NamedTuple(
+    "_KernelProblem", [(f.name, np.ndarray) for f in dataclasses.fields(FilterProblem)]
+)
+#: :class:`FilterOutputs` as the kernel takes it (its fields, in its order).
+_KernelOutputs = NamedTuple(
+    "_KernelOutputs", [(f.name, np.ndarray) for f in dataclasses.fields(FilterOutputs)]
+)
 
 
 def _kernel_arguments(

@@ -15,29 +15,12 @@ line-of-sight unit vector.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from liaison_cli.constants import SPEED_OF_LIGHT_M_S
 
-
-@dataclass(frozen=True, slots=True)
-class Prediction:
-    """A predicted observable with its partials.
-
-    Attributes
-    ----------
-    value : np.ndarray
-        ``(...)`` range (m) or range-rate (m/s).
-    partials_initiator, partials_transponder : np.ndarray
-        ``(..., 6)`` derivative of ``value`` with respect to the initiator's / transponder's
-        state (per m and per m/s).
-    """
-
-    value: np.ndarray
-    partials_initiator: np.ndarray
-    partials_transponder: np.ndarray
+# the container only: the oracle's numbers are its own
+from liaison_cli.measurements.observables import Prediction
 
 
 def predict_range(state_initiator: np.ndarray, state_transponder: np.ndarray) -> Prediction:
