@@ -122,9 +122,16 @@ class Sweep:
 
     def check_memory(self, names: Sequence[str], workers: int) -> None:
         """Raise ScenarioError when ``workers`` of the cases ``names`` at once (the largest
-        ones) need more memory than this machine has available."""
+        ones) need more memory than this machine has available.
+
+        With more than one worker the campaigns come back to this process as data
+        (campaign/executors.py) and it holds each while it writes it: one more campaign, the
+        largest, is counted for that."""
         sizes = sorted((self.case_memory_bytes.get(n, 0) for n in names), reverse=True)
         needed = sum(sizes[: max(1, workers)])
+        returned = workers > 1 and len(sizes) > 1
+        if returned:
+            needed += sizes[0]  # the result the sweep process receives and writes
         available = available_memory_bytes()
         if available is None or needed <= available:
             return
@@ -133,7 +140,8 @@ class Sweep:
                 Issue(
                     "runs",
                     f"cases that fit in the memory available ({available / 2**30:.1f} GiB) "
-                    f"{min(workers, len(sizes))} at a time",
+                    f"{min(workers, len(sizes))} at a time"
+                    + (", plus the largest result as it is written" if returned else ""),
                     f"about {needed / 2**30:.3g} GiB",
                     None,
                     str(self.path),
