@@ -14,7 +14,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from liaison_cli.campaign.monte_carlo import CampaignInputs, CampaignSetup
+from liaison_cli.campaign.monte_carlo import (
+    CampaignInputs,
+)
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 from liaison_cli.estimation.kalman import predict_covariance, update
 from liaison_cli.measurements.crosslink import predict_range, predict_range_rate
 

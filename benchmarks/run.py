@@ -125,7 +125,10 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from reference_ekf import reference_ekf_run
 
-    from liaison_cli.campaign.monte_carlo import prepare_campaign, run_campaign
+    from liaison_cli.campaign.monte_carlo import (
+        prepare_campaign,
+        run_campaign,
+    )
     from liaison_cli.scenario import load_default_scenario
     from liaison_cli.scenario.assemble import assemble_campaign
 

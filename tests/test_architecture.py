@@ -182,9 +182,7 @@ MAX_PARAMETERS = 16
 
 #: Modules over MAX_MODULE_LINES on main at 342f864, as issue 11 began (relative path ->
 #: lines); issue 11 splits them. An entry may only shrink, and goes when its module fits.
-MODULE_LINES_ALLOWLIST = {
-    "campaign/monte_carlo.py": 896,  # issue 11, item 7 (streaming) and item 3
-}
+MODULE_LINES_ALLOWLIST: dict[str, int] = {}
 
 #: Functions over MAX_PARAMETERS parameters on main at 342f864 ("path::qualified name" ->
 #: parameters); issue 11 items 2-3 pack them into typed problems and namedtuples of arrays.

@@ -11,7 +11,9 @@ import os
 from dataclasses import dataclass
 
 from liaison_cli.campaign.grid import common_step, grid_epoch_count
-from liaison_cli.campaign.monte_carlo import CampaignSetup
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 
 #: Most filter epochs of one campaign: 38 years at a 60 s cadence, 231 days at 1 s. Beyond it
 #: the time grid alone is hundreds of MB per run.

@@ -30,22 +30,30 @@ from liaison_cli.analysis.crlb import (
     filter_efficiency,
     posterior_crlb,
 )
-from liaison_cli.campaign.grid import MeasurementGrid, build_grid
+from liaison_cli.campaign.availability import (
+    availability_masks,
+    availability_summary,
+    measurement_grid,
+    no_measurement_error,
+    sigma_per_epoch,
+)
 from liaison_cli.campaign.regions import describe_regions, region_warnings
 from liaison_cli.campaign.result import (
     STATUS_OK,
     CampaignResult,
     CampaignSummary,
     CampaignWarning,
-    MeasurementLoss,
     ObservableAvailability,
 )
-from liaison_cli.dynamics.crtbp import CrtbpSystem
+from liaison_cli.campaign.setup import (
+    BiasRealisation,
+    CampaignSetup,
+    model_parameters,
+)
 from liaison_cli.dynamics.propagate import propagate
-from liaison_cli.errors import InputError, NoMeasurementError
+from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.estimation.parameters import (
-    MeasurementTerm,
     Parameter,
     ParameterKind,
     ParameterRole,
@@ -54,348 +62,9 @@ from liaison_cli.estimation.parameters import (
 )
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import ProcessNoiseForm, process_noise_covariance
-from liaison_cli.measurements.observables import distance_m
-from liaison_cli.measurements.schedule import in_windows, line_of_sight_clear
-from liaison_cli.measurements.simulate import Observable, ObservableSpec, true_observables
+from liaison_cli.measurements.simulate import true_observables
 
 _AXES = ("x", "y", "z", "vx", "vy", "vz")
-
-
-class BiasStrategy(enum.Enum):
-    """How the filter treats a constant measurement bias (paper section "Estimation Model");
-    :attr:`role` is the estimation parameter role it gives (estimation/parameters.py)."""
-
-    NEGLECTED = "neglected"  # the filter ignores it
-    ESTIMATED = "estimated"  # state augmented: H gets a 1, Phi a 1
-    CONSIDERED = "considered"  # Schmidt-Kalman: a-priori value and covariance, not estimated
-
-    @property
-    def role(self) -> ParameterRole:
-        """The role of a parameter the filter treats so."""
-        return _ROLES[self]
-
-
-_ROLES = {
-    BiasStrategy.NEGLECTED: ParameterRole.NEGLECTED,
-    BiasStrategy.ESTIMATED: ParameterRole.ESTIMATED,
-    BiasStrategy.CONSIDERED: ParameterRole.CONSIDERED,
-}
-
-
-class BiasRealisation(enum.Enum):
-    """How the true bias of each run is drawn."""
-
-    FIXED = "fixed"  # the same value in every run (the paper's 10 m systematic bias)
-    GAUSSIAN = "gaussian"  # drawn per run from N(value, bias_sigma^2)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class CampaignObservable:
-    """One observable of one link, as the campaign needs it (built by scenario.assemble).
-
-    ``sigma`` is a 1-sigma noise (units of the observable) or a function of the inter-satellite
-    distance (m) returning it (the distance-dependent link budget). ``occulting_bodies`` are
-    ``(centre_m (3,), radius_m)`` in the dynamics frame.
-    """
-
-    name: str
-    spec: ObservableSpec
-    cadence_s: float
-    sigma: float | Callable[[np.ndarray], np.ndarray]
-    bias: float = 0.0
-    bias_sigma: float = 0.0
-    bias_realisation: BiasRealisation = BiasRealisation.FIXED
-    tracking_windows_s: tuple[tuple[float, float], ...] = ()
-    occulting_bodies: tuple[tuple[np.ndarray, float], ...] = ()
-    #: inter-satellite distance (m) -> True where the link closes (measurements.link_model
-    #: Crosslink.closes: both legs' margins above the threshold); None: it always closes.
-    closes: Callable[[np.ndarray], np.ndarray] | None = None
-
-    @property
-    def unit(self) -> str:
-        return self.spec.observable.unit
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class CampaignClock:
-    """The relative clock error between the two ends of one link, range-equivalent (built by
-    scenario.assemble from the link's ``clock`` in s and s/s).
-
-    ``offset_m = c dt_0`` at the a-priori epoch (t = 0) and ``drift_m_s = c d(dt)/dt``: the
-    clock adds ``offset_m + drift_m_s t`` to the link's ranges and ``drift_m_s`` to its
-    range-rates (measurements time-tagged by two free-running clocks). Its two parameters are
-    constants (Phi = 1); the drift's range partial is ``t`` (docs/design/filters.md,
-    "Measurement-model parameters"). ``observables`` index ``CampaignSetup.observables``; a
-    sigma is the a-priori 1-sigma the filter uses (and the spread of a ``gaussian``
-    realisation).
-    """
-
-    name: str
-    observables: tuple[int, ...]
-    offset_m: float = 0.0
-    drift_m_s: float = 0.0
-    offset_sigma_m: float = 0.0
-    drift_sigma_m_s: float = 0.0
-    realisation: BiasRealisation = BiasRealisation.FIXED
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class FilterSettings:
-    """The on-board filter: a-priori covariance, process noise, integration, bias handling."""
-
-    position_sigma_m: float = 1000.0  # paper Table "tablefilterparam": 1 km per axis
-    velocity_sigma_m_s: float = 0.01  # 1 cm/s per axis
-    process_noise_form: ProcessNoiseForm = ProcessNoiseForm.PAPER
-    process_noise: tuple[float, ...] = ()  # per spacecraft (sigma_m_s2 or q_m2_s3); () = zero
-    substeps: int = 1  # fixed 8th-order steps per measurement interval
-    residual_limit_sigma: float = 1e3  # |nu| > limit sqrt(S) flags the run diverged
-    bias_strategy: BiasStrategy = BiasStrategy.NEGLECTED
-    clock_strategy: BiasStrategy = BiasStrategy.NEGLECTED  # for CampaignSetup.clocks
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class MonteCarloSettings:
-    """Runs, seed and the distribution of the initial estimate error (Gaussian, per axis)."""
-
-    n_runs: int = 100
-    seed: int = 0
-    initial_position_error_m: float = 500.0  # paper Table "tablefilterparam"
-    initial_velocity_error_m_s: float = 1e-3
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Requirement:
-    """A navigation requirement (3-D RMS over runs) for some spacecraft (paper: 1 km, 1 cm/s)."""
-
-    position_m: float
-    velocity_m_s: float
-    spacecraft: tuple[str, ...]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class CampaignSetup:
-    """Everything a campaign needs, in SI; the dynamics frame is the model's (rotating for
-    the CRTBP)."""
-
-    name: str
-    system: CrtbpSystem
-    spacecraft: tuple[str, ...]
-    initial_states_si: np.ndarray  # (n_spacecraft, 6)
-    duration_s: float
-    observables: tuple[CampaignObservable, ...]
-    clocks: tuple[CampaignClock, ...] = ()
-    filter: FilterSettings = field(default_factory=FilterSettings)
-    monte_carlo: MonteCarloSettings = field(default_factory=MonteCarloSettings)
-    after_day: float = 6.0  # statistics "after day N" (paper: day 6)
-    requirement: Requirement | None = None
-
-
-def model_parameters(setup: CampaignSetup) -> tuple[Parameter, ...]:
-    """Return the campaign's realised measurement-model parameters in state order: the
-    observables' biases (those with a value or a sigma), then each clock's offset (if it has a
-    range to act on) and drift; their roles from the bias and clock strategies."""
-    fs = setup.filter
-    out = []
-
-    def add(name, kind, unit, sigma, value, strategy, realisation, terms) -> None:
-        if sigma > 0 or value != 0:  # a parameter with neither is no error at all
-            out.append(
-                Parameter(
-                    name=name,
-                    kind=kind,
-                    unit=unit,
-                    a_priori_sigma=sigma,
-                    true_value=value,
-                    role=strategy.role,
-                    terms=tuple(MeasurementTerm(*term) for term in terms),
-                    drawn_per_run=realisation is BiasRealisation.GAUSSIAN,
-                )
-            )
-
-    for j, o in enumerate(setup.observables):
-        add(
-            f"{o.name}.bias", ParameterKind.BIAS, o.unit, o.bias_sigma, o.bias,
-            fs.bias_strategy, o.bias_realisation, [(j, 1.0, 0.0)],
-        )  # fmt: skip
-    for clock in setup.clocks:
-        ranges = [j for j in clock.observables if _is_range(setup.observables[j])]
-        if ranges:  # the offset acts on ranges only
-            add(
-                f"{clock.name}.clock_offset", ParameterKind.CLOCK_OFFSET, "m",
-                clock.offset_sigma_m, clock.offset_m, fs.clock_strategy, clock.realisation,
-                [(j, 1.0, 0.0) for j in ranges],
-            )  # fmt: skip
-        add(
-            f"{clock.name}.clock_drift", ParameterKind.CLOCK_DRIFT, "m/s",
-            clock.drift_sigma_m_s, clock.drift_m_s, fs.clock_strategy, clock.realisation,
-            [(j, 0.0, 1.0) if j in ranges else (j, 1.0, 0.0) for j in clock.observables],
-        )  # fmt: skip
-    return tuple(out)
-
-
-def _is_range(obs: CampaignObservable) -> bool:
-    return obs.spec.observable is Observable.RANGE
-
-
-def measurement_grid(setup: CampaignSetup) -> MeasurementGrid:
-    """Return the filter's grid: every multiple of the common step of the observables'
-    cadences, each observable on every ``cadence / step``-th epoch (campaign/grid.py).
-
-    Raises
-    ------
-    NoCommonStepError
-        When the cadences have no common step (the scenario layer reports it first).
-    """
-    return build_grid(setup.duration_s, tuple(o.cadence_s for o in setup.observables))
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class AvailabilityMasks:
-    """Why each observable is or is not measured at each epoch: ``(K, m)`` bool each.
-
-    ``scheduled``: on the observable's cadence (every ``stride``-th grid epoch,
-    :class:`~liaison_cli.campaign.grid.MeasurementGrid`); ``in_windows``: inside its tracking
-    windows (all epochs when it has none); ``line_of_sight``: clear of every occulting body;
-    ``closes``: both legs' margins at least the link's ``min_margin_db`` at the
-    inter-satellite distance (measurements.link_model ``Crosslink.closes``; always, for a
-    link without a budget or threshold).
-    """
-
-    scheduled: np.ndarray
-    in_windows: np.ndarray
-    line_of_sight: np.ndarray
-    closes: np.ndarray
-
-    @property
-    def measured(self) -> np.ndarray:
-        """``(K, m)``: True where the observable is simulated and filtered."""
-        return self.scheduled & self.in_windows & self.line_of_sight & self.closes
-
-
-def availability_masks(
-    setup: CampaignSetup, grid: MeasurementGrid, truth: np.ndarray
-) -> AvailabilityMasks:
-    """Return the cadence, tracking-window, line-of-sight and link-closure masks ``(K, m)`` of
-    every observable on ``grid`` (:func:`measurement_grid`, ``K`` epochs) along ``truth``
-    ``(n_sc, K, 6)`` (m, m/s). The cadence mask is integer arithmetic on the grid index."""
-    t_s = grid.t_s
-    cols: dict[str, list[np.ndarray]] = {"windows": [], "los": [], "closes": []}
-    for obs in setup.observables:
-        cols["windows"].append(in_windows(t_s, obs.tracking_windows_s))
-        ra = truth[obs.spec.initiator, :, :3]
-        rb = truth[obs.spec.transponder, :, :3]
-        clear = np.ones(t_s.shape, dtype=bool)
-        for centre, radius in obs.occulting_bodies:
-            clear &= line_of_sight_clear(ra, rb, centre, radius)
-        cols["los"].append(clear)
-        if obs.closes is None:
-            cols["closes"].append(np.ones(t_s.shape, dtype=bool))
-        else:
-            separation_m = np.linalg.norm(ra - rb, axis=-1)
-            cols["closes"].append(np.asarray(obs.closes(separation_m), dtype=bool))
-    stack = {key: np.stack(value, axis=-1) for key, value in cols.items()}
-    return AvailabilityMasks(
-        scheduled=grid.scheduled(),
-        in_windows=stack["windows"],
-        line_of_sight=stack["los"],
-        closes=stack["closes"],
-    )
-
-
-def availability(setup: CampaignSetup, grid: MeasurementGrid, truth: np.ndarray) -> np.ndarray:
-    """Return ``(K, m)``: True where observable j is measured at epoch k of ``grid`` (its
-    cadence, tracking windows, line of sight clear of every occulting body, and the link
-    closing)."""
-    return availability_masks(setup, grid, truth).measured
-
-
-def _loss(
-    t_s: np.ndarray, scheduled: np.ndarray, holds: np.ndarray, removes: np.ndarray, cadence_s: float
-) -> MeasurementLoss:
-    """One cause's loss on one observable: ``removes`` the epochs it alone takes (counted),
-    ``holds`` where it holds (its runs), both among the ``scheduled`` epochs."""
-    t = t_s[scheduled]
-    on = holds[scheduled].astype(np.int8)
-    edges = np.diff(np.concatenate([[0], on, [0]]))
-    first, last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    n = int(np.count_nonzero(removes & scheduled))
-    return MeasurementLoss(
-        epochs=n,
-        lost_s=n * float(cadence_s),
-        intervals=int(first.size),
-        spans_s=tuple((float(t[a]), float(t[b])) for a, b in zip(first, last, strict=True)),
-    )
-
-
-def availability_summary(
-    setup: CampaignSetup, t_s: np.ndarray, masks: AvailabilityMasks
-) -> dict[str, ObservableAvailability]:
-    """Return, per observable, the epochs measured and those lost to each cause, in the order
-    tracking windows, occultation, link closure (:class:`~liaison_cli.campaign.result.
-    MeasurementLoss`)."""
-    out = {}
-    for j, obs in enumerate(setup.observables):
-        sched = masks.scheduled[:, j]
-        window = masks.in_windows[:, j]
-        clear = masks.line_of_sight[:, j]
-        closes = masks.closes[:, j]
-        out[obs.name] = ObservableAvailability(
-            observable=obs.name,
-            cadence_s=float(obs.cadence_s),
-            scheduled_epochs=int(np.count_nonzero(sched)),
-            measured_epochs=int(np.count_nonzero(masks.measured[:, j])),
-            tracking_windows=_loss(t_s, sched, ~window, ~window, obs.cadence_s),
-            occultation=_loss(t_s, sched, ~clear, window & ~clear, obs.cadence_s),
-            link_closure=_loss(t_s, sched, ~closes, window & clear & ~closes, obs.cadence_s),
-        )
-    return out
-
-
-def losses_text(a: ObservableAvailability) -> str:
-    """Where an observable's epochs went, in words: ``of its 240 epochs, 23 occulted, 217
-    with the link not closing (...)``."""
-    if a.scheduled_epochs == 0:
-        return f"no epoch on its {a.cadence_s:g} s cadence"
-    causes = [
-        f"{loss.epochs} {what}"
-        for loss, what in (
-            (a.tracking_windows, "outside its tracking windows"),
-            (a.occultation, "occulted"),
-            (a.link_closure, "with the link not closing (a leg's margin below min_margin_db)"),
-        )
-        if loss.epochs
-    ]
-    return f"of its {a.scheduled_epochs} epochs, " + ", ".join(causes)
-
-
-def _no_measurement_error(setup: CampaignSetup, summary: dict[str, ObservableAvailability]):
-    """The InputError of a campaign without a single measurement, naming what removed them."""
-    parts = [f"{name}: {losses_text(a)}" for name, a in summary.items()]
-    days = setup.duration_s / 86400.0
-    return NoMeasurementError(
-        f"no measurement over the arc ({days:g} days): " + "; ".join(parts) + ". A filter "
-        "without measurements only predicts: widen the tracking windows, remove occulting "
-        "bodies, lower the link's min_margin_db, or shorten the arc",
-        summary,
-    )
-
-
-def _sigma_per_epoch(setup: CampaignSetup, truth: np.ndarray, closes: np.ndarray) -> np.ndarray:
-    """Return ``(K, m)`` noise sigmas; a distance-dependent one is evaluated on the epochs at
-    which its link closes (``closes`` ``(K, m)``), so that a ``worst_case`` noise distance is
-    the largest distance of the measurements taken, and is NaN where the link does not close
-    (no measurement there)."""
-    cols = []
-    for j, obs in enumerate(setup.observables):
-        if callable(obs.sigma):
-            distance = distance_m(truth[obs.spec.initiator], truth[obs.spec.transponder])
-            col = np.full(truth.shape[1], np.nan)
-            if closes[:, j].any():
-                col[closes[:, j]] = np.asarray(obs.sigma(distance[closes[:, j]]), dtype=float)
-            cols.append(col)
-        else:
-            cols.append(np.full(truth.shape[1], float(obs.sigma)))
-    return np.stack(cols, axis=-1)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -470,8 +139,8 @@ def prepare_campaign(setup: CampaignSetup, *, n_runs: int, seed: int) -> Campaig
     avail = masks.measured
     measurement_record = availability_summary(setup, t_meas, masks)
     if not avail.any():
-        raise _no_measurement_error(setup, measurement_record)
-    sigma = _sigma_per_epoch(setup, truth[:, 1:], masks.closes)
+        raise no_measurement_error(setup, measurement_record)
+    sigma = sigma_per_epoch(setup, truth[:, 1:], masks.closes)
     warnings = region_warnings(
         system,
         describe_regions(system, setup.spacecraft, setup.initial_states_si),

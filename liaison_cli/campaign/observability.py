@@ -26,13 +26,15 @@ from liaison_cli.analysis.observability import (
     observability_metrics,
 )
 from liaison_cli.campaign.monte_carlo import (
-    CampaignSetup,
     CrlbPrior,
     bound_model,
     observation_arc,
     prepare_campaign,
 )
 from liaison_cli.campaign.result import CampaignWarning, ObservableAvailability
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -61,7 +63,7 @@ class ObservabilityStudy:
         Recommended daily windows, when a tracking budget was given.
     availability : dict[str, ObservableAvailability]
         Per observable, the measurements taken and lost to tracking windows, occultation and
-        link closure (campaign.monte_carlo.availability_summary).
+        link closure (campaign.availability.availability_summary).
     warnings : tuple[CampaignWarning, ...]
         Regions left and impacts along the truth (campaign/regions.py).
     """

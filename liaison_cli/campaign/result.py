@@ -55,7 +55,7 @@ class CampaignWarning:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MeasurementLoss:
-    """The epochs of one observable that one cause removes (campaign.monte_carlo.availability).
+    """The epochs of one observable that one cause removes (campaign/availability.py).
 
     Attributes
     ----------
@@ -166,7 +166,7 @@ class CampaignResult:
         ``(n_runs, m)`` the constant bias realised in each run's measurements.
     parameter_names, parameter_units, parameter_strategies : tuple[str, ...]
         The measurement-model parameters realised in the measurements (biases, clock offsets
-        and drifts; campaign.monte_carlo.model_parameters), their units and how the filter
+        and drifts; campaign.setup.model_parameters), their units and how the filter
         treats each (neglected, estimated, considered); empty when there are none.
     true_parameters : np.ndarray
         ``(n_runs, n_parameters)`` their true values in each run.

@@ -6,7 +6,7 @@ Nothing here knows YAML or HDF5: ``scenario/sweep_reader.py`` reads a sweep file
 :class:`SweepAxis` values and calls :func:`expand_sweep`; a case reaches its lane as a picklable
 ``payload`` (the case's scenario text) that a ``prepare`` function (also picklable: a module-level
 function, e.g. ``scenario.sweep_reader.prepare_case``) turns into a
-:class:`~liaison_cli.campaign.monte_carlo.CampaignSetup` there; the campaign comes back as data
+:class:`~liaison_cli.campaign.setup.CampaignSetup` there; the campaign comes back as data
 in a :class:`CaseOutcome`, and the caller stores each outcome as :func:`run_cases` yields it
 (``cli/sweep.py``: one part file per case), so a sweep that is killed keeps every case that
 finished.
@@ -34,7 +34,12 @@ from typing import Any
 import numpy as np
 
 from liaison_cli.campaign.executors import CaseOutcome, CaseTask, Executor, Serial
-from liaison_cli.campaign.monte_carlo import CampaignSetup, run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 from liaison_cli.errors import InputError
 
 #: How axes combine into cases.

@@ -12,7 +12,9 @@ import typer
 
 from liaison_cli import __version__
 from liaison_cli.analysis.observability import Normalisation
-from liaison_cli.campaign.monte_carlo import CrlbPrior
+from liaison_cli.campaign.monte_carlo import (
+    CrlbPrior,
+)
 from liaison_cli.campaign.observability import ObservabilityStudy, study_observability
 from liaison_cli.cli import app, console
 from liaison_cli.cli.units import parse_duration_s

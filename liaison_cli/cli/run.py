@@ -9,7 +9,9 @@ from typing import Annotated
 import typer
 
 from liaison_cli import __version__
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.campaign.result import CampaignResult, SpacecraftSummary
 from liaison_cli.cli import app, console
 from liaison_cli.errors import NoMeasurementError, PropagationError

@@ -15,24 +15,28 @@ from typing import Any
 import numpy as np
 
 from liaison_cli import constants
+from liaison_cli.campaign.availability import (
+    losses_text,
+)
 from liaison_cli.campaign.budget import (
     CampaignSize,
     available_memory_bytes,
     campaign_size,
 )
 from liaison_cli.campaign.monte_carlo import (
+    CampaignInputs,
+    ProcessNoiseForm,
+    prepare_campaign,
+)
+from liaison_cli.campaign.setup import (
     BiasRealisation,
     BiasStrategy,
     CampaignClock,
-    CampaignInputs,
     CampaignObservable,
     CampaignSetup,
     FilterSettings,
     MonteCarloSettings,
-    ProcessNoiseForm,
     Requirement,
-    losses_text,
-    prepare_campaign,
 )
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.errors import (
@@ -413,7 +417,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
     bias is the link's ``bias``; the ``bias.strategy`` decides whether the filter neglects,
     estimates or considers it, with the a-priori sigma of the ``bias`` section. A link with a
     ``clock`` gets a clock offset (if it measures range) and drift, treated as
-    ``bias.clock_strategy`` says (campaign.monte_carlo.CampaignClock).
+    ``bias.clock_strategy`` says (campaign.setup.CampaignClock).
     """
     simulation = assemble(scenario)
     if not simulation.links:

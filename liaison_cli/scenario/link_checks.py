@@ -8,7 +8,9 @@ from typing import TYPE_CHECKING
 
 from liaison_cli.campaign.budget import MAX_EPOCHS, epoch_count
 from liaison_cli.campaign.grid import CADENCE_RTOL, NoCommonStepError, common_step
-from liaison_cli.campaign.monte_carlo import CampaignSetup
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 from liaison_cli.errors import Issue
 from liaison_cli.measurements.link_model import NOISE_AGREEMENT_DB, noise_disagreements
 from liaison_cli.scenario.model import Scenario

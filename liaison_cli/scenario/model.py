@@ -319,7 +319,7 @@ class LinkSettings:
         Relative clock error of the link's two ends at the epoch, s, and its rate, s/s (0 by
         given, each 0 if omitted; None: no ``clock``, no clock parameters): adds ``c (offset +
         drift t)`` to the ranges and ``c drift`` to the range-rates
-        (campaign.monte_carlo.CampaignClock).
+        (campaign.setup.CampaignClock).
     tracking_windows_s : tuple of (start_s, stop_s)
         Times the link may measure, s since the epoch; empty means always.
     occultation_bodies : tuple[Primary, ...]

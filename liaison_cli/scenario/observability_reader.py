@@ -6,7 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 from liaison_cli.analysis.observability import Normalisation
-from liaison_cli.campaign.monte_carlo import CrlbPrior
+from liaison_cli.campaign.monte_carlo import (
+    CrlbPrior,
+)
 from liaison_cli.constants import SECONDS_PER_DAY
 from liaison_cli.scenario.checks import Reader
 from liaison_cli.scenario.model import ObservabilitySectionSettings

@@ -29,7 +29,9 @@ from typing import Any
 import yaml
 
 from liaison_cli.campaign.budget import available_memory_bytes, campaign_size
-from liaison_cli.campaign.monte_carlo import CampaignSetup
+from liaison_cli.campaign.setup import (
+    CampaignSetup,
+)
 from liaison_cli.campaign.sweep import (
     SEED_MODES,
     SWEEP_MODES,

@@ -88,7 +88,9 @@ def test_seed_and_runs_options_override_the_scenario(tmp_path):
 def test_same_seed_same_numbers_whatever_the_chunking(tmp_path):
     """Run i's noise and initial error come from its own seed: 3 runs alone equal the first 3
     of 5, and the chunk size of the filter kernel does not matter."""
-    from liaison_cli.campaign.monte_carlo import run_campaign
+    from liaison_cli.campaign.monte_carlo import (
+        run_campaign,
+    )
     from liaison_cli.scenario import load_scenario
     from liaison_cli.scenario.assemble import assemble_campaign
 

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.scenario import load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign
 

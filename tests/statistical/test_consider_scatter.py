@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.scenario import load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign
 

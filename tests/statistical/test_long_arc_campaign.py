@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 from liaison_cli.analysis.statistics import chi2_mean_bounds
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble_campaign
 

@@ -15,7 +15,10 @@ import numpy as np
 import pytest
 
 from liaison_cli.analysis.observability import Normalisation, observability_metrics
-from liaison_cli.campaign.monte_carlo import observation_arc, prepare_campaign
+from liaison_cli.campaign.monte_carlo import (
+    observation_arc,
+    prepare_campaign,
+)
 from liaison_cli.campaign.observability import study_observability
 from liaison_cli.frames import Primary, primary_position_rot_nd
 from liaison_cli.scenario import load_scenario_text

@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import (
+from liaison_cli.campaign.availability import (
     availability_masks,
     measurement_grid,
+)
+from liaison_cli.campaign.monte_carlo import (
     prepare_campaign,
     run_campaign,
 )

@@ -16,7 +16,9 @@ import pytest
 from paper_values import LPF_ELEMENTS
 
 from liaison_cli import constants
-from liaison_cli.campaign.monte_carlo import prepare_campaign
+from liaison_cli.campaign.monte_carlo import (
+    prepare_campaign,
+)
 from liaison_cli.campaign.regions import (
     LIBRATION_REGION_FACTOR,
     RegionKind,

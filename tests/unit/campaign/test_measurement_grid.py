@@ -24,7 +24,9 @@ from liaison_cli.campaign.grid import (
     build_grid,
     common_step,
 )
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.errors import ScenarioError
 from liaison_cli.results.campaign_file import read_summary, write_campaign
 from liaison_cli.scenario import load_scenario, load_scenario_text

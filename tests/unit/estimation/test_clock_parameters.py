@@ -10,6 +10,11 @@ import numpy as np
 import pytest
 
 from liaison_cli.campaign.monte_carlo import (
+    filter_model,
+    filter_problem,
+    prepare_campaign,
+)
+from liaison_cli.campaign.setup import (
     BiasRealisation,
     BiasStrategy,
     CampaignClock,
@@ -17,10 +22,7 @@ from liaison_cli.campaign.monte_carlo import (
     CampaignSetup,
     FilterSettings,
     MonteCarloSettings,
-    filter_model,
-    filter_problem,
     model_parameters,
-    prepare_campaign,
 )
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.estimation import batch_filter as bf

@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import BiasStrategy
+from liaison_cli.campaign.setup import (
+    BiasStrategy,
+)
 from liaison_cli.errors import InputError, LiaisonError
 from liaison_cli.estimation.parameters import (
     MeasurementTerm,

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.estimation import batch_filter
 from liaison_cli.scenario import load_scenario
 from liaison_cli.scenario.assemble import assemble_campaign

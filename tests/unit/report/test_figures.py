@@ -10,7 +10,9 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from liaison_cli import __version__
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.report import figures
 from liaison_cli.results import read_campaign, write_campaign
 from liaison_cli.scenario import load_scenario

@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from liaison_cli.analysis.statistics import rms_over_runs
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.campaign.result import (
     CampaignWarning,
     MeasurementLoss,

@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 
 from liaison_cli import __version__
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.monte_carlo import (
+    run_campaign,
+)
 from liaison_cli.campaign.observability import study_observability
 from liaison_cli.errors import ResultsFileError
 from liaison_cli.results import read_campaign, write_campaign, write_observability

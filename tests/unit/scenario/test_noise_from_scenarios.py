@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import prepare_campaign
+from liaison_cli.campaign.monte_carlo import (
+    prepare_campaign,
+)
 from liaison_cli.errors import ScenarioError
 from liaison_cli.measurements.link_model import NoiseSource
 from liaison_cli.scenario import assemble, load_default_scenario, load_scenario, load_scenario_text
