@@ -19,6 +19,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+import erfa
 import numpy as np
 
 
@@ -356,3 +357,122 @@ def rotating_nd_to_elements(
     """Inverse of :func:`elements_to_rotating_nd`."""
     state_pci_nd = rotating_to_primary_centred_inertial(state_rot_nd, primary, mass_ratio, t_nd)
     return cartesian_to_keplerian(units.state_to_si(state_pci_nd), gm_m3_s2)
+
+
+# ---------------------------------------------------------------------------------------------
+# The instantaneous (pulsating) Earth-Moon frame of a real Moon, and the IERS frame bias.
+# ---------------------------------------------------------------------------------------------
+
+
+def earth_moon_axes(
+    moon_state_m: np.ndarray, moon_acceleration_m_s2: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(C (..., 3, 3), distance_m (...), rate_rad_s (...), omega_rad_s (..., 3))`` of
+    the instantaneous Earth-Moon frame given geocentric Moon states ``(..., 6)`` (m, m/s,
+    inertial axes).
+
+    The columns of ``C`` are the frame's axes in the inertial frame: x from the Earth to the
+    Moon, z along the Moon's orbital angular momentum ``h = r x v``, y completing the triad;
+    ``rate = |h| / |r|^2`` is the Moon's instantaneous angular rate about z.  ``omega`` is the
+    frame's angular velocity, ``rate z + omega_x x``: the turn of the orbital plane about x,
+    ``omega_x = -(dz/dt) . y`` with ``dh/dt = r x a``, needs the Moon's acceleration ``a``
+    (``(..., 3)``); without it ``omega_x = 0`` (a few 1e-9 rad/s, from the Sun's pull on the
+    Moon's orbit).
+    """
+    moon = np.asarray(moon_state_m, dtype=float)
+    r, v = moon[..., :3], moon[..., 3:]
+    dist = np.linalg.norm(r, axis=-1)
+    h = np.cross(r, v)
+    h_norm = np.linalg.norm(h, axis=-1)
+    x = r / dist[..., None]
+    z = h / h_norm[..., None]
+    y = np.cross(z, x)
+    C = np.stack([x, y, z], axis=-1)
+    rate = h_norm / dist**2
+    omega = rate[..., None] * z
+    if moon_acceleration_m_s2 is not None:
+        h_dot = np.cross(r, np.asarray(moon_acceleration_m_s2, dtype=float))
+        omega_x = -np.sum(h_dot * y, axis=-1) / h_norm
+        omega = omega + omega_x[..., None] * x
+    return C, dist, rate, omega
+
+
+def synodic_to_geocentric(
+    state_rot_nd: np.ndarray,
+    moon_state_m: np.ndarray,
+    mass_ratio: float,
+    time_unit_s: float | None = None,
+    moon_acceleration_m_s2: np.ndarray | None = None,
+) -> np.ndarray:
+    """Map CRTBP rotating states ``(..., 6)`` to geocentric inertial states (m, m/s) through
+    the instantaneous Earth-Moon frame of ``moon_state_m`` (``(..., 6)``, geocentric, m, m/s).
+
+    Position: ``r = d C (rho + [mu, 0, 0])`` (the Earth sits at ``-mu``; unit length the
+    instantaneous Earth-Moon distance ``d``).  Velocity: the derivative of that position,
+    ``v = (d'/d) r + omega x r + d C rho' / T``, with ``omega`` the frame's angular velocity
+    (:func:`earth_moon_axes`; its plane-turn part only when ``moon_acceleration_m_s2`` is
+    given) and ``T`` the time unit: ``time_unit_s`` (the CRTBP's fixed unit, so that an
+    exported trajectory's velocities are the derivatives of its positions), or ``1 / rate``
+    when None (the pulsating frame's own time, how a CRTBP orbit is first placed in an
+    ephemeris model).
+    """
+    C, dist, rate, omega = earth_moon_axes(moon_state_m, moon_acceleration_m_s2)
+    s = np.asarray(state_rot_nd, dtype=float)
+    moon = np.asarray(moon_state_m, dtype=float)
+    rho = s[..., :3] + np.array([mass_ratio, 0.0, 0.0])
+    r = dist[..., None] * np.einsum("...ij,...j->...i", C, rho)
+    d_rate = np.sum(moon[..., :3] * moon[..., 3:], axis=-1) / dist**2  # d'/d
+    scale = dist * rate if time_unit_s is None else dist / time_unit_s
+    v = (
+        d_rate[..., None] * r
+        + np.cross(omega, r)
+        + scale[..., None] * np.einsum("...ij,...j->...i", C, s[..., 3:])
+    )
+    return np.concatenate([r, v], axis=-1)
+
+
+def geocentric_to_synodic(
+    state_m: np.ndarray,
+    moon_state_m: np.ndarray,
+    mass_ratio: float,
+    time_unit_s: float | None = None,
+    moon_acceleration_m_s2: np.ndarray | None = None,
+) -> np.ndarray:
+    """The inverse of :func:`synodic_to_geocentric` (same arguments, same conventions)."""
+    C, dist, rate, omega = earth_moon_axes(moon_state_m, moon_acceleration_m_s2)
+    x = np.asarray(state_m, dtype=float)
+    moon = np.asarray(moon_state_m, dtype=float)
+    r, v = x[..., :3], x[..., 3:]
+    d_rate = np.sum(moon[..., :3] * moon[..., 3:], axis=-1) / dist**2
+    scale = dist * rate if time_unit_s is None else dist / time_unit_s
+    rho = np.einsum("...ji,...j->...i", C, r) / dist[..., None]
+    w = v - d_rate[..., None] * r - np.cross(omega, r)
+    rho_dot = np.einsum("...ji,...j->...i", C, w) / scale[..., None]
+    return np.concatenate([rho - np.array([mass_ratio, 0.0, 0.0]), rho_dot], axis=-1)
+
+
+def _frame_bias() -> np.ndarray:
+    """The IERS 2003 frame bias ``B`` (ERFA ``bp00``), ``r_EME2000 = B r_GCRF``: a fixed
+    rotation of about 23 mas (ICRS pole offset -16.6 and -6.8 mas, right-ascension origin
+    offset -14.6 mas); constant, so any date gives it."""
+    rb, _, _ = erfa.bp00(2451545.0, 0.0)
+    return np.ascontiguousarray(rb)
+
+
+#: ``r_EME2000 = ICRF_TO_EME2000 @ r_GCRF`` (the JPL DE ephemerides' axes are the ICRF's).
+ICRF_TO_EME2000 = _frame_bias()
+
+
+def icrf_to_eme2000(state: np.ndarray) -> np.ndarray:
+    """Rotate ``(..., 6)`` states from ICRF/GCRF axes to EME2000 (mean equator and equinox of
+    J2000) by the frame bias; position and velocity alike (the bias does not turn)."""
+    x = np.asarray(state, dtype=float)
+    B = ICRF_TO_EME2000
+    return np.concatenate([x[..., :3] @ B.T, x[..., 3:] @ B.T], axis=-1)
+
+
+def eme2000_to_icrf(state: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`icrf_to_eme2000`."""
+    x = np.asarray(state, dtype=float)
+    B = ICRF_TO_EME2000
+    return np.concatenate([x[..., :3] @ B, x[..., 3:] @ B], axis=-1)

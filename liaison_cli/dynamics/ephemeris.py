@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
-from liaison_cli import constants
+from liaison_cli import constants, frames
 from liaison_cli.dynamics import ephemeris_data
 from liaison_cli.dynamics.ephemeris_data import Ephemeris, body_positions
 from liaison_cli.errors import InputError
@@ -233,6 +233,16 @@ class EphemerisSystem:
         """``(n, 2, 6)`` geocentric Moon and Sun states (m, m/s) at ``t_s`` (s past the epoch)."""
         return ephemeris_data.geocentric_moon_sun(self.table, t_s)
 
+    def moon_acceleration_m_s2(self, t_s: np.ndarray) -> np.ndarray:
+        """``(n, 3)`` the geocentric Moon's acceleration (m/s^2) at ``t_s`` (s past the epoch):
+        the central difference of the ephemeris' own velocities over +-10 s (truncation
+        ~(10 s x 2.7e-6 rad/s)^2 / 6 ~ 1e-10 relative; the table is cut with 1 min to spare)."""
+        t = np.atleast_1d(np.asarray(t_s, dtype=float))
+        h = 10.0
+        ahead = self.body_states_m(t + h)[:, 0, 3:]
+        behind = self.body_states_m(t - h)[:, 0, 3:]
+        return (ahead - behind) / (2.0 * h)
+
     def em_synodic_to_geocentric(self, state_rot_nd: np.ndarray, t_s: float = 0.0) -> np.ndarray:
         """Map ``(..., 6)`` CRTBP rotating nondimensional states to geocentric states (m, m/s)
         through the instantaneous Earth-Moon frame at ``t_s``: origin at the barycentre
@@ -241,19 +251,13 @@ class EphemerisSystem:
         instantaneous angular rate (the rate of change of the frame's pulsation and its
         plane's turn are taken at the instant).  The CRTBP halo mapped at the epoch, before any
         correction (issue 12 item 4)."""
-        moon = self.body_states_m(t_s)[0, 0]
-        r, v = moon[:3], moon[3:]
-        dist = np.linalg.norm(r)
-        h = np.cross(r, v)
-        x = r / dist
-        z = h / np.linalg.norm(h)
-        C = np.stack([x, np.cross(z, x), z], axis=1)
-        rate = np.linalg.norm(h) / dist**2
-        mu = self.gm_moon_m3_s2 / (self.gm_earth_m3_s2 + self.gm_moon_m3_s2)
-        s = np.asarray(state_rot_nd, dtype=float)
-        rel = dist * (s[..., :3] + np.array([mu, 0.0, 0.0])) @ C.T
-        vel = (r @ v / dist**2) * rel + rate * np.cross(z, rel) + dist * rate * s[..., 3:] @ C.T
-        return np.concatenate([rel, vel], axis=-1)
+        moon = self.body_states_m(np.atleast_1d(float(t_s)))[0, 0]
+        return frames.synodic_to_geocentric(state_rot_nd, moon, self.mass_ratio)
+
+    @property
+    def mass_ratio(self) -> float:
+        """``mu = GM_M / (GM_E + GM_M)`` of this model's GMs."""
+        return self.gm_moon_m3_s2 / (self.gm_earth_m3_s2 + self.gm_moon_m3_s2)
 
     def acceleration_si(self, t_s: float, state_si: np.ndarray) -> tuple[np.ndarray, ...]:
         """Return ``(a (3,), da/dr (3, 3), da/dv (3, 3))`` in SI at one time and state."""
@@ -508,3 +512,64 @@ def ephemeris_acceleration_partials(t, y, params, acc, dadr, dadv, with_partials
         for i in range(3):
             for j in range(3):
                 dadr[i, j] *= T * T
+
+
+# ---------------------------------------------------------------------------------------------
+# CRTBP results at a real epoch: the rotating frame mapped to EME2000 (exports, OPM a priori)
+# ---------------------------------------------------------------------------------------------
+
+#: What :func:`crtbp_to_eme2000` does, in words an OEM's COMMENT lines can carry.
+CRTBP_TO_EME2000_METHOD = (
+    "CRTBP rotating states mapped at each epoch through the instantaneous Earth-Moon frame of "
+    "the {ephemeris} Moon (x Earth->Moon, z along the Moon's orbital angular momentum, unit "
+    "length the Earth-Moon distance, CRTBP time unit {time_unit_s:.3f} s), geocentric, then "
+    "rotated from ICRF to EME2000 by the IERS 2003 frame bias (ERFA bp00)"
+)
+
+
+def _earth_moon_frame_at(
+    ephemeris: Ephemeris | str, epoch_tdb_jd: tuple[float, float], t_s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Geocentric Moon states ``(n, 6)`` and accelerations ``(n, 3)`` at ``t_s``."""
+    t = np.atleast_1d(np.asarray(t_s, dtype=float))
+    system = EphemerisSystem.create(
+        ephemeris, epoch_tdb_jd=epoch_tdb_jd, span_s=(float(t.min()), float(t.max()))
+    )
+    return system.body_states_m(t)[:, 0], system.moon_acceleration_m_s2(t)
+
+
+def crtbp_to_eme2000(
+    states_rot_nd: np.ndarray,
+    t_s: np.ndarray,
+    *,
+    epoch_tdb_jd: tuple[float, float],
+    mass_ratio: float,
+    time_unit_s: float,
+    ephemeris: Ephemeris | str = "de405",
+) -> np.ndarray:
+    """Return geocentric EME2000 states ``(n, 6)`` (m, m/s) of CRTBP rotating states
+    ``(n, 6)`` (nondimensional) at ``t_s`` (n,) seconds past the epoch (TDB).
+
+    Each sample goes through the instantaneous Earth-Moon frame at its own time
+    (frames.synodic_to_geocentric with the CRTBP's ``time_unit_s``, so velocities are the
+    derivatives of positions, the plane's turn included), then through the frame bias
+    (frames.icrf_to_eme2000).  :data:`CRTBP_TO_EME2000_METHOD` says so in words.
+    """
+    moon, acc = _earth_moon_frame_at(ephemeris, epoch_tdb_jd, t_s)
+    geo = frames.synodic_to_geocentric(states_rot_nd, moon, mass_ratio, time_unit_s, acc)
+    return frames.icrf_to_eme2000(geo)
+
+
+def eme2000_to_crtbp(
+    states_m: np.ndarray,
+    t_s: np.ndarray,
+    *,
+    epoch_tdb_jd: tuple[float, float],
+    mass_ratio: float,
+    time_unit_s: float,
+    ephemeris: Ephemeris | str = "de405",
+) -> np.ndarray:
+    """The inverse of :func:`crtbp_to_eme2000` (same arguments, same conventions)."""
+    moon, acc = _earth_moon_frame_at(ephemeris, epoch_tdb_jd, t_s)
+    geo = frames.eme2000_to_icrf(states_m)
+    return frames.geocentric_to_synodic(geo, moon, mass_ratio, time_unit_s, acc)

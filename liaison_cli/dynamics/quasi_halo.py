@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from liaison_cli import frames
 from liaison_cli.dynamics.crtbp import CrtbpSystem
 from liaison_cli.dynamics.ephemeris import EphemerisSystem
 from liaison_cli.dynamics.halo import HaloOrbit
@@ -154,14 +155,6 @@ def correct_quasi_halo(
 def geocentric_to_em_synodic(system: EphemerisSystem, position_m: np.ndarray, t_s: np.ndarray):
     """Positions ``(n, 3)`` (geocentric, m) at times ``t_s`` (n,) in the instantaneous
     Earth-Moon frame: barycentric, x to the Moon, unit length the Earth-Moon distance."""
-    moon = system.body_states_m(t_s)[:, 0]
-    r, v = moon[:, :3], moon[:, 3:]
-    dist = np.linalg.norm(r, axis=1)
-    x = r / dist[:, None]
-    h = np.cross(r, v)
-    z = h / np.linalg.norm(h, axis=1)[:, None]
-    y = np.cross(z, x)
-    mu = system.gm_moon_m3_s2 / (system.gm_earth_m3_s2 + system.gm_moon_m3_s2)
-    p = np.asarray(position_m, dtype=float)
-    rel = np.stack([np.sum(p * e, axis=1) for e in (x, y, z)], axis=1) / dist[:, None]
-    return rel - np.array([mu, 0.0, 0.0])
+    moon = system.body_states_m(np.asarray(t_s, dtype=float))[:, 0]
+    p = np.concatenate([np.asarray(position_m, dtype=float), np.zeros_like(moon[:, 3:])], axis=1)
+    return frames.geocentric_to_synodic(p, moon, system.mass_ratio)[:, :3]
