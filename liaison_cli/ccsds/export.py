@@ -43,6 +43,7 @@ def oem_from_states(
     comments: Sequence[str] = (),
     interpolation: tuple[str, int] | None = ("LAGRANGE", 7),
     decimals: int = 6,
+    sample_epochs: Epochs | None = None,
 ) -> Oem:
     """An OEM with one segment per spacecraft.
 
@@ -50,7 +51,8 @@ def oem_from_states(
     ----------
     header : Header
     epoch : Epochs
-        One epoch: ``t_s = 0``; its time system is the OEM's TIME_SYSTEM.
+        One epoch, ``t_s = 0`` (the samples' epochs are ``epoch.offset_by(t_s)``, unless
+        ``sample_epochs`` gives them); its time system is the OEM's TIME_SYSTEM.
     t_s : np.ndarray
         ``(T,)`` strictly increasing seconds past ``epoch``.
     names : sequence of str
@@ -68,6 +70,9 @@ def oem_from_states(
         INTERPOLATION and INTERPOLATION_DEGREE; None writes neither.
     decimals : int
         Fractional digits of the epochs.
+    sample_epochs : Epochs, optional
+        ``(T,)`` the samples' epochs themselves, in ``epoch``'s time system (made by the
+        caller, e.g. UTC labels through ERFA); ``t_s`` then only orders them.
     """
     t_s = np.asarray(t_s, dtype=np.float64)
     states_si = np.asarray(states_si, dtype=np.float64)
@@ -76,7 +81,7 @@ def oem_from_states(
             f"states_si must be (n_spacecraft, T, 6) = ({len(names)}, {t_s.shape[0]}, 6), "
             f"got {states_si.shape}"
         )
-    epochs = epoch.offset_by(t_s, decimals=decimals)
+    epochs = _sample_epochs(epoch, t_s, decimals, sample_epochs)
     segments = []
     for k, name in enumerate(names):
         covariance = None
@@ -110,6 +115,7 @@ def tdm_from_measurements(
     links: Mapping[str, tuple[str, str]],
     comments: Sequence[str] = TDM_CONVENTIONS,
     decimals: int = 6,
+    sample_epochs: Epochs | None = None,
 ) -> Tdm:
     """A TDM of one run's measurements: a segment per link and per stretch of constant sigma.
 
@@ -121,7 +127,8 @@ def tdm_from_measurements(
     ----------
     header : Header
     epoch : Epochs
-        One epoch: ``t_s = 0``; its time system is the TDM's TIME_SYSTEM.
+        One epoch, ``t_s = 0`` (as for :func:`oem_from_states`); its time system is the
+        TDM's TIME_SYSTEM.
     t_s : np.ndarray
         ``(K,)`` measurement epochs, s past ``epoch`` (``measurement_t_s``).
     observable_names : sequence of str
@@ -137,6 +144,8 @@ def tdm_from_measurements(
         Metadata COMMENT lines of every segment (by default :data:`TDM_CONVENTIONS`).
     decimals : int
         Fractional digits of the record epochs.
+    sample_epochs : Epochs, optional
+        ``(K,)`` the records' epochs themselves (as for :func:`oem_from_states`).
     """
     t_s = np.asarray(t_s, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
@@ -146,7 +155,7 @@ def tdm_from_measurements(
             f"values and sigmas must be (K, m) = ({t_s.shape[0]}, {len(observable_names)}), "
             f"got {values.shape} and {sigmas.shape}"
         )
-    epochs = epoch.offset_by(t_s, decimals=decimals)
+    epochs = _sample_epochs(epoch, t_s, decimals, sample_epochs)
     by_link: dict[str, dict[str, int]] = {}
     for column, name in enumerate(observable_names):
         link, _, kind = name.rpartition(".")
@@ -173,6 +182,17 @@ def tdm_from_measurements(
     if not segments:
         raise ValueError("no measurement to write: every value is NaN")
     return Tdm(header=header, segments=tuple(segments))
+
+
+def _sample_epochs(epoch: Epochs, t_s: np.ndarray, decimals: int, given: Epochs | None):
+    if given is None:
+        return epoch.offset_by(t_s, decimals=decimals)
+    if len(given) != t_s.shape[0] or given.time_system != epoch.time_system:
+        raise ValueError(
+            f"sample_epochs must be {t_s.shape[0]} {epoch.time_system} epochs, got "
+            f"{len(given)} {given.time_system}"
+        )
+    return given
 
 
 def _segment(epochs, values, sigmas, columns, rows, participants, comments) -> TdmSegment:
