@@ -61,6 +61,7 @@ from liaison_cli.cli import (  # noqa: E402, F401
     halo,
     linkbudget,
     observability,
+    propagate,
     report,
     run,
     sweep,

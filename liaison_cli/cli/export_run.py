@@ -17,7 +17,13 @@ from liaison_cli.campaign.inputs import draw_runs, prepare_shared
 from liaison_cli.ccsds import write_oem, write_opm, write_tdm
 from liaison_cli.ccsds.export import oem_from_states, tdm_from_measurements
 from liaison_cli.ccsds.opm import Opm
-from liaison_cli.cli.navdata import ExportError, StateFrame, header, message_epochs
+from liaison_cli.cli.navdata import (
+    ExportError,
+    StateFrame,
+    header,
+    message_epochs,
+    split_comment,
+)
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble_campaign
@@ -91,20 +97,8 @@ def _method_comments(export: RunExport, what: str) -> tuple[str, ...]:
         what,
         f"from {export.path.name}, run {export.run}, scenario '{export.stored.result.scenario_name}'",
         f"t = 0 at {reference.epoch}",
-        *_split(export.frame.method),
+        *split_comment(export.frame.method),
     )
-
-
-def _split(text: str, width: int = 90) -> list[str]:
-    """A long sentence as COMMENT lines of at most ``width`` characters (KVN lines stay short)."""
-    lines, line = [], ""
-    for word in text.split():
-        if line and len(line) + 1 + len(word) > width:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}" if line else word
-    return [*lines, line] if line else lines
 
 
 def run_oem(export: RunExport, *, time_system: str, estimate: bool) -> tuple[str, str]:

@@ -31,7 +31,9 @@ import erfa
 import numpy as np
 
 from liaison_cli import __version__, frames
+from liaison_cli.ccsds import write_oem
 from liaison_cli.ccsds.epochs import Epochs
+from liaison_cli.ccsds.export import oem_from_states
 from liaison_cli.ccsds.kvn import Header
 from liaison_cli.dynamics.ephemeris import CRTBP_TO_EME2000_METHOD, crtbp_to_eme2000
 from liaison_cli.errors import InputError
@@ -221,8 +223,49 @@ __all__ = [
     "TIME_SYSTEMS",
     "header",
     "message_epochs",
+    "split_comment",
+    "trajectory_oem",
     "write_message",
 ]
+
+
+def trajectory_oem(
+    frame: StateFrame,
+    t_s: np.ndarray,
+    names: Sequence[str],
+    states_eme2000_si: np.ndarray,
+    *,
+    time_system: str,
+    comments: Sequence[str] = (),
+) -> str:
+    """Return the OEM 2.0 text of ``(n, T, 6)`` geocentric EME2000 states (m, m/s) at ``t_s``
+    ``(T,)`` s past ``frame.epoch`` (TDB): a segment per spacecraft, the mapping's words in
+    COMMENT lines after ``comments``."""
+    epochs = message_epochs(frame.epoch, t_s, time_system)
+    oem = oem_from_states(
+        header=header(),
+        epoch=epochs[0],
+        t_s=np.asarray(t_s, dtype=float),
+        names=tuple(names),
+        states_si=states_eme2000_si,
+        center_name="EARTH",
+        ref_frame="EME2000",
+        comments=(*comments, f"t = 0 at {frame.epoch}", *split_comment(frame.method)),
+        sample_epochs=epochs,
+    )
+    return write_oem(oem)
+
+
+def split_comment(text: str, width: int = 90) -> list[str]:
+    """A long sentence as COMMENT lines of at most ``width`` characters."""
+    lines, line = [], ""
+    for word in text.split():
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return [*lines, line] if line else lines
 
 
 def write_message(path, text: str) -> None:
