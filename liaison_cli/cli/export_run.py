@@ -21,6 +21,7 @@ from liaison_cli.cli.navdata import (
     ExportError,
     StateFrame,
     header,
+    interpolation_warnings,
     message_epochs,
     split_comment,
 )
@@ -95,7 +96,8 @@ def _method_comments(export: RunExport, what: str) -> tuple[str, ...]:
     reference = export.stored.state_reference
     return (
         what,
-        f"from {export.path.name}, run {export.run}, scenario '{export.stored.result.scenario_name}'",
+        f"from {export.path.name}, run {export.run}, "
+        f"scenario '{export.stored.result.scenario_name}'",
         f"t = 0 at {reference.epoch}",
         *split_comment(export.frame.method),
     )
@@ -130,6 +132,15 @@ def run_oem(export: RunExport, *, time_system: str, estimate: bool) -> tuple[str
                 for k in range(n_sc)
             ]
         )
+    export.warnings.extend(
+        interpolation_warnings(
+            t_s,
+            export.spacecraft,
+            mapped,
+            "the file stores states every output.store_every_s; run with a smaller one (60 s "
+            "for LPF), or write the truth finely with liaison propagate --step 60s",
+        )
+    )
     epochs = message_epochs(export.frame.epoch, t_s, time_system)
     oem = oem_from_states(
         header=header(),
@@ -281,7 +292,9 @@ def initial_estimate_opms(export: RunExport, *, time_system: str) -> list[tuple[
             state_si=mapped[k],
             covariance_si=covariances[k],
             cov_ref_frame="EME2000",
-            comments=_method_comments(export, f"initial estimate of {name} (the filter's a priori)"),
+            comments=_method_comments(
+                export, f"initial estimate of {name} (the filter's a priori)"
+            ),
         )
         out.append(
             (write_opm(opm), f"OPM 2.0, {name}'s initial estimate and a-priori covariance at t = 0")

@@ -91,7 +91,9 @@ def halo(
     patches: Annotated[
         int,
         typer.Option(
-            "--patches-per-revolution", min=2, help="Patch points per halo period (--model ephemeris)."
+            "--patches-per-revolution",
+            min=2,
+            help="Patch points per halo period (--model ephemeris).",
         ),
     ] = 8,
     ephemeris: Annotated[
@@ -109,13 +111,17 @@ def halo(
     output: Annotated[
         Path | None,
         typer.Option(
-            "--output", "-o", help="Write the quasi-halo trajectory to HDF5 (GCRF and EME2000, SI).",
+            "--output",
+            "-o",
+            help="Write the quasi-halo trajectory to HDF5 (GCRF and EME2000, SI).",
             show_default=False,
         ),
     ] = None,
     oem: Annotated[
         Path | None,
-        typer.Option("--oem", help="Write it as a CCSDS OEM 2.0 (EME2000, TDB).", show_default=False),
+        typer.Option(
+            "--oem", help="Write it as a CCSDS OEM 2.0 (EME2000, TDB).", show_default=False
+        ),
     ] = None,
     step: Annotated[
         str, typer.Option("--step", help="Output step of --output and --oem (600s, 1h).")
@@ -136,7 +142,9 @@ def halo(
     if model is Model.ephemeris and epoch is None:
         raise typer.BadParameter("--model ephemeris needs --epoch (UTC), e.g. 2024-04-18T21:00:00")
     if not 0.0 < days < float("inf"):
-        raise typer.BadParameter(f"expected a positive number of days, got {days}", param_hint="--days")
+        raise typer.BadParameter(
+            f"expected a positive number of days, got {days}", param_hint="--days"
+        )
     step_s = parse_duration_s(step, "--step")
     if (jacobi is None) == (z_amplitude is None):
         raise typer.BadParameter("give exactly one of --jacobi or --z-amplitude")
@@ -154,7 +162,9 @@ def halo(
             z_amplitude_nd=None if z_amplitude_m is None else z_amplitude_m / system.units.length_m,
         )
     if model is Model.ephemeris:
-        _quasi_halo(orbit, system, epoch, days, patches, ephemeris, srp, output, oem, step_s, json_output)
+        _quasi_halo(
+            orbit, system, epoch, days, patches, ephemeris, srp, output, oem, step_s, json_output
+        )
         return
     summary = _summary(orbit, system)
     if json_output:
@@ -163,7 +173,9 @@ def halo(
         console.print_table(_table(summary))
 
 
-def _quasi_halo(orbit, system, epoch_text, days, patches, ephemeris, srp, output, oem, step_s, as_json):
+def _quasi_halo(
+    orbit, system, epoch_text, days, patches, ephemeris, srp, output, oem, step_s, as_json
+):
     """Correct the CRTBP halo into a quasi-halo, print it, write what was asked."""
     from liaison_cli.cli import halo_ephemeris as qh  # the ephemeris tables: only when asked
 
@@ -174,14 +186,22 @@ def _quasi_halo(orbit, system, epoch_text, days, patches, ephemeris, srp, output
         start = Epoch.from_utc(epoch_text)
         with console.stage(f"correcting the quasi-halo over {days:g} days"):
             design = qh.design_quasi_halo(
-                system, orbit, epoch=start, days=days, ephemeris=ephemeris, srp=srp,
+                system,
+                orbit,
+                epoch=start,
+                days=days,
+                ephemeris=ephemeris,
+                srp=srp,
                 patches_per_revolution=patches,
             )
         if output is not None or oem is not None:
             t_s, states = design.trajectory(step_s)
             if output is not None:
                 write_trajectories(
-                    output, t_s=t_s, spacecraft=("QUASI_HALO",), states_si=states[None],
+                    output,
+                    t_s=t_s,
+                    spacecraft=("QUASI_HALO",),
+                    states_si=states[None],
                     reference=StateReference.at(Frame.EARTH_CENTRED_INERTIAL, start),
                     software_version=__version__,
                     description="liaison halo --model ephemeris: a quasi-halo (GCRF states)",
@@ -203,7 +223,10 @@ def _quasi_halo(orbit, system, epoch_text, days, patches, ephemeris, srp, output
         dr = "-" if k == 0 else f"{c.position_residuals_m[k - 1]:.3e} m"
         dv = "-" if k == 0 else f"{1e3 * c.velocity_residuals_m_s[k - 1]:.3e} mm/s"
         table.add_row(
-            str(k), f"{c.t_s[k] / SECONDS_PER_DAY:.3f}", dr, dv,
+            str(k),
+            f"{c.t_s[k] / SECONDS_PER_DAY:.3f}",
+            dr,
+            dv,
             f"{c.deviation_from_guess_m[k] / 1e3:.1f} km",
         )
     console.print_table(table)

@@ -16,7 +16,7 @@ the commands that use it.  docs/design/ccsds.md, "Export".
   epoch, by central differences of the mapping itself.  The mapping is affine in the state
   at a fixed epoch (r = d C (rho + mu e_x), v = (d'/d) r + omega x r + (d/T) C rho'), so the
   differences are exact up to rounding whatever the step; the test checks
-  ``J (x1 - x2) = f(x1) - f(x2)`` for random states (tests/unit/test_navdata.py).
+  ``J (x1 - x2) = f(x1) - f(x2)`` for random states (tests/cli/test_export.py).
 """
 
 from __future__ import annotations
@@ -189,7 +189,9 @@ def message_epochs(
     """Return the calendar epochs ``(n,)`` in ``time_system`` (TDB or UTC) of ``t_s`` TDB
     seconds past ``epoch``: ERFA from the two-part Julian date, per sample."""
     if time_system not in TIME_SYSTEMS:
-        raise ExportError(f"time system: expected one of {', '.join(TIME_SYSTEMS)}, got {time_system!r}")
+        raise ExportError(
+            f"time system: expected one of {', '.join(TIME_SYSTEMS)}, got {time_system!r}"
+        )
     t_s = np.atleast_1d(np.asarray(t_s, dtype=float))
     days = np.floor(t_s / 86400.0)
     jd1 = epoch.tdb_jd1 + days
@@ -218,10 +220,12 @@ def header(comments: Sequence[str] = ()) -> Header:
 
 __all__ = [
     "EPOCH_DECIMALS",
+    "TIME_SYSTEMS",
     "ExportError",
     "StateFrame",
-    "TIME_SYSTEMS",
     "header",
+    "interpolation_error_m",
+    "interpolation_warnings",
     "message_epochs",
     "split_comment",
     "trajectory_oem",
@@ -254,6 +258,57 @@ def trajectory_oem(
         sample_epochs=epochs,
     )
     return write_oem(oem)
+
+
+def interpolation_error_m(t_s: np.ndarray, positions_m: np.ndarray, degree: int = 7) -> float:
+    """Return an estimate of the largest position error (m) of Lagrange interpolation of
+    ``degree`` between the samples ``(T, 3)`` at ``t_s`` ``(T,)``, as an OEM reader would
+    interpolate them: each sample predicted from the ``degree + 1`` nearest others (leave one
+    out). The gap around the left-out sample is twice the step, so this overstates the error
+    between samples (by ~2**(degree + 1) for smooth motion) but flags a step too coarse for
+    the motion (LPF's perilune: 125 km at 30 min, 1 km at 10 min, 3 cm at 2 min; measured
+    against a 10 s propagation, docs/design/ccsds.md)."""
+    t = np.asarray(t_s, dtype=float)
+    x = np.asarray(positions_m, dtype=float)
+    n, m = t.shape[0], degree + 1
+    if n < m + 1:
+        return float("nan")
+    others = np.empty((n, m), dtype=np.int64)  # the m samples nearest each one, itself left out
+    for j in range(n):  # n small (thousands), m = 8: the index bookkeeping is cheap
+        lo = min(max(j - m // 2, 0), n - m - 1)
+        window = np.arange(lo, lo + m + 1)
+        others[j] = window[window != j]
+    tk = t[others]  # (n, m)
+    diff = t[:, None] - tk  # (n, m)
+    denom = tk[:, :, None] - tk[:, None, :]  # (n, m, m)
+    eye = np.eye(m, dtype=bool)
+    num = np.where(eye[None], 1.0, diff[:, None, :] * np.ones((1, m, 1)))
+    weights = np.prod(num / np.where(eye[None], 1.0, denom), axis=2)  # (n, m) Lagrange basis
+    predicted = np.einsum("nm,nmk->nk", weights, x[others])
+    return float(np.max(np.linalg.norm(predicted - x, axis=1)))
+
+
+#: Leave-one-out misses above this flag a step too coarse for OEM interpolation (it overstates
+#: the error between samples ~25-100x: 100 m here is ~1-4 m there for LPF).
+INTERPOLATION_CHECK_M = 100.0
+
+
+def interpolation_warnings(
+    t_s: np.ndarray, names: Sequence[str], states_si: np.ndarray, what: str
+) -> list[str]:
+    """Warnings for the spacecraft whose ``(n, T, 6)`` samples are too sparse for a reader's
+    Lagrange-7 interpolation (:func:`interpolation_error_m` above INTERPOLATION_CHECK_M);
+    ``what`` says how to sample finer."""
+    out = []
+    for k, name in enumerate(names):
+        miss = interpolation_error_m(t_s, states_si[k, :, :3])
+        if miss > INTERPOLATION_CHECK_M:
+            out.append(
+                f"{name}: its OEM samples are too sparse to interpolate (INTERPOLATION = "
+                f"LAGRANGE, degree 7) to better than metres between them: each sample predicted "
+                f"from its 8 neighbours misses by up to {miss / 1e3:.3g} km; {what}"
+            )
+    return out
 
 
 def split_comment(text: str, width: int = 90) -> list[str]:

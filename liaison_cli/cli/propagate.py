@@ -15,6 +15,7 @@ from liaison_cli.cli.navdata import (
     TIME_SYSTEMS,
     ExportError,
     StateFrame,
+    interpolation_warnings,
     trajectory_oem,
     write_message,
 )
@@ -48,12 +49,19 @@ def propagate(
         typer.Option("--days", min=0.0, help="Span, days (default: the scenario's duration_s)."),
     ] = None,
     step: Annotated[
-        str, typer.Option("--step", help="Output step, with its unit (600s, 10min, 1h).")
-    ] = "600s",
+        str,
+        typer.Option(
+            "--step",
+            help="Output step, with its unit (60s, 10min, 1h); 60 s keeps a Lagrange-7 "
+            "interpolation of LPF's perilune passes to centimetres (10 min: 1 km).",
+        ),
+    ] = "60s",
     output: Annotated[
         Path | None,
         typer.Option(
-            "--output", "-o", help="HDF5 file of the trajectories (SI; frame and epoch on each dataset).",
+            "--output",
+            "-o",
+            help="HDF5 file of the trajectories (SI; frame and epoch on each dataset).",
             show_default=False,
         ),
     ] = None,
@@ -73,7 +81,9 @@ def propagate(
     trajectories (HDF5 and, with --oem, a CCSDS OEM another tool can load)."""
     step_s = parse_duration_s(step, "--step")
     if days is not None and not 0.0 < days < float("inf"):
-        raise typer.BadParameter(f"expected a positive number of days, got {days}", param_hint="--days")
+        raise typer.BadParameter(
+            f"expected a positive number of days, got {days}", param_hint="--days"
+        )
     time_system = time_system.upper()
     if time_system not in TIME_SYSTEMS:
         raise typer.BadParameter(
@@ -112,9 +122,11 @@ def propagate(
         initial_si = dynamics.units.state_to_si(
             np.stack([sc.state_rot_nd for sc in simulation.spacecraft])
         )
-        with console.stage(f"propagating {len(names)} spacecraft over {duration_s / SECONDS_PER_DAY:g} days"):
+        with console.stage(
+            f"propagating {len(names)} spacecraft over {duration_s / SECONDS_PER_DAY:g} days"
+        ):
             states = propagate_states(dynamics, initial_si, t_s).states  # (n, T, 6)
-        eme = None
+        eme, warnings = None, []
         if frame is not None:
             eme = np.stack([frame.to_eme2000(states[k], t_s) for k in range(len(names))])
         write_trajectories(
@@ -128,8 +140,15 @@ def propagate(
             states_eme2000_si=eme,
         )
         if oem is not None:
+            warnings = interpolation_warnings(
+                t_s, names, eme, "give a smaller --step (60 s for LPF's perilune)"
+            )
             text = trajectory_oem(
-                frame, t_s, names, eme, time_system=time_system,
+                frame,
+                t_s,
+                names,
+                eme,
+                time_system=time_system,
                 comments=(f"liaison propagate of scenario '{scenario.name}' (truth dynamics)",),
             )
             write_message(oem, text)
@@ -137,6 +156,10 @@ def propagate(
         f"{len(names)} spacecraft ({', '.join(names)}), {t_s.shape[0]} states each over "
         f"{duration_s / SECONDS_PER_DAY:g} days, step {step_s:g} s, frame {dynamics.frame.value}"
     )
-    console.print_note(f"{path}: trajectories (HDF5, SI" + (", and EME2000)" if eme is not None else ")"))
+    console.print_note(
+        f"{path}: trajectories (HDF5, SI" + (", and EME2000)" if eme is not None else ")")
+    )
+    for warning in warnings:
+        console.print_warning(warning)
     if oem is not None:
         console.print_note(f"{oem}: OEM 2.0, EME2000, Earth-centred, TIME_SYSTEM {time_system}")

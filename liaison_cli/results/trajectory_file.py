@@ -102,19 +102,26 @@ def write_trajectories(
     t_s = np.asarray(t_s, dtype=np.float64)
     states_si = np.asarray(states_si, dtype=np.float64)
     if states_si.shape != (len(spacecraft), t_s.shape[0], 6):
-        raise ValueError(f"states_si must be ({len(spacecraft)}, {t_s.shape[0]}, 6), got {states_si.shape}")
+        raise ValueError(
+            f"states_si must be ({len(spacecraft)}, {t_s.shape[0]}, 6), got {states_si.shape}"
+        )
     with atomic_output(path) as temporary, h5py.File(temporary, "w", locking=HDF5_LOCKING) as f:
         f.attrs.update(
-            kind=KIND, software_version=software_version, created=utc_timestamp(),
+            kind=KIND,
+            software_version=software_version,
+            created=utc_timestamp(),
             description=description,
         )
         time = f.create_dataset("time/t_s", data=t_s)
         time.attrs.update(units="s", **_reference_attrs(reference, "none"))
-        f.create_dataset("trajectory/spacecraft", data=np.array(spacecraft, dtype=h5py.string_dtype()))
+        f.create_dataset(
+            "trajectory/spacecraft", data=np.array(spacecraft, dtype=h5py.string_dtype())
+        )
         f["trajectory/spacecraft"].attrs.update(units="1", frame="none")
         states = f.create_dataset("trajectory/states", data=states_si)
         states.attrs.update(
-            units=_UNITS, axes="spacecraft,time,component",
+            units=_UNITS,
+            axes="spacecraft,time,component",
             **_reference_attrs(reference, reference.frame.value),
         )
         if states_eme2000_si is not None:
@@ -122,7 +129,9 @@ def write_trajectories(
                 "trajectory/states_eme2000", data=np.asarray(states_eme2000_si, dtype=np.float64)
             )
             eme.attrs.update(
-                units=_UNITS, axes="spacecraft,time,component", center="earth",
+                units=_UNITS,
+                axes="spacecraft,time,component",
+                center="earth",
                 **_reference_attrs(reference, EME2000),
             )
 
@@ -148,7 +157,10 @@ def read_trajectories(path: str | os.PathLike) -> StoredTrajectories:
         utc = states.attrs.get("epoch_utc")
         return StoredTrajectories(
             t_s=f["time/t_s"][()],
-            spacecraft=tuple(s.decode() if isinstance(s, bytes) else str(s) for s in f["trajectory/spacecraft"][()]),
+            spacecraft=tuple(
+                s.decode() if isinstance(s, bytes) else str(s)
+                for s in f["trajectory/spacecraft"][()]
+            ),
             states_si=states[()],
             frame=str(states.attrs["frame"]),
             epoch_utc=None if utc is None else str(utc),

@@ -13,10 +13,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from ccsds_messages import assert_within_printed
 from ccsds_ndm.ndm_io import NdmIo
 from typer.testing import CliRunner
-
-from ccsds_messages import assert_within_printed
 
 from liaison_cli.ccsds import read_oem, read_opm, read_tdm
 from liaison_cli.ccsds.kvn import format_number
@@ -63,7 +62,9 @@ def _printed(values_si, km_per_unit: float = _KM) -> np.ndarray:
 def _frame(stored) -> StateFrame:
     ref = stored.state_reference
     return StateFrame.of(
-        ref.frame, Epoch.from_tdb_jd(*ref.epoch_tdb_jd), stored.resolved_parameters["system"],
+        ref.frame,
+        Epoch.from_tdb_jd(*ref.epoch_tdb_jd),
+        stored.resolved_parameters["system"],
         where="test",
     )
 
@@ -78,8 +79,18 @@ def test_export_truth_tdm_and_opm_read_back_by_ours_and_by_ccsds_ndm(campaign, t
     oem, tdm, opm = tmp_path / "truth.oem", tmp_path / "run1.tdm", tmp_path / "start.opm"
     result = runner.invoke(
         app,
-        ["export", str(campaign), "--run", "1", "--oem", str(oem), "--tdm", str(tdm),
-         "--initial-estimate", str(opm)],
+        [
+            "export",
+            str(campaign),
+            "--run",
+            "1",
+            "--oem",
+            str(oem),
+            "--tdm",
+            str(tdm),
+            "--initial-estimate",
+            str(opm),
+        ],
     )
     assert result.exit_code == 0, result.output
     stored = read_campaign(campaign)
@@ -92,9 +103,13 @@ def test_export_truth_tdm_and_opm_read_back_by_ours_and_by_ccsds_ndm(campaign, t
     assert [s.object_name for s in message.segments] == list(r.spacecraft)
     for k, segment in enumerate(message.segments):
         assert (segment.ref_frame, segment.center_name, segment.epochs.time_system) == (
-            "EME2000", "EARTH", "TDB",
+            "EME2000",
+            "EARTH",
+            "TDB",
         )
-        initial = np.array(stored.resolved_parameters["spacecraft"][r.spacecraft[k]]["state_rot_si"])
+        initial = np.array(
+            stored.resolved_parameters["spacecraft"][r.spacecraft[k]]["state_rot_si"]
+        )
         first = frame.to_eme2000(initial[None], np.zeros(1))[0]
         assert_within_printed(segment.states_si[0], first, _KM)
         mapped = frame.to_eme2000(r.truth_states[k], r.t_s)
@@ -112,7 +127,9 @@ def test_export_truth_tdm_and_opm_read_back_by_ours_and_by_ccsds_ndm(campaign, t
     assert_within_printed(ranges, values[measured], _KM)
     for s in track.segments:
         assert s.participants == (link["initiator"], link["transponder"])
-        assert s.range_sigma_m == pytest.approx(float(r.measurement_sigma[measured][0, 0]), rel=1e-15)
+        assert s.range_sigma_m == pytest.approx(
+            float(r.measurement_sigma[measured][0, 0]), rel=1e-15
+        )
     epochs = np.concatenate(
         [s.range_epochs.seconds_since(track.segments[0].range_epochs[0]) for s in track.segments]
     )
@@ -145,8 +162,14 @@ def test_export_truth_tdm_and_opm_read_back_by_ours_and_by_ccsds_ndm(campaign, t
     first_line = next(line for line in oem.read_text().splitlines() if line[:4] == "2024")
     np.testing.assert_array_equal(theirs, [float(v) for v in first_line.split()[1:]])
     tree = _ndm(tdm)
-    got = [o.range for seg in tree.body.segment for o in seg.data.observation if o.range is not None]
-    text = [float(line.split()[-1]) for line in tdm.read_text().splitlines() if line.startswith("RANGE =")]
+    got = [
+        o.range for seg in tree.body.segment for o in seg.data.observation if o.range is not None
+    ]
+    text = [
+        float(line.split()[-1])
+        for line in tdm.read_text().splitlines()
+        if line.startswith("RANGE =")
+    ]
     np.testing.assert_array_equal(got, text)
     assert len(got) == int(measured.sum())
     tree = _ndm(tmp_path / f"start_{r.spacecraft[0]}.opm")
@@ -214,19 +237,34 @@ def test_propagate_writes_hdf5_and_an_oem_whose_first_state_is_the_initial_state
     scenario = _short_baseline(tmp_path)
     out, oem = tmp_path / "traj.h5", tmp_path / "traj.oem"
     result = runner.invoke(
-        app, ["propagate", str(scenario), "--days", "0.125", "--step", "900s", "-o", str(out),
-              "--oem", str(oem)],
+        app,
+        [
+            "propagate",
+            str(scenario),
+            "--days",
+            "0.125",
+            "--step",
+            "900s",
+            "-o",
+            str(out),
+            "--oem",
+            str(oem),
+        ],
     )
     assert result.exit_code == 0, result.output
     stored = read_trajectories(out)
-    assert stored.frame == Frame.EM_ROTATING.value and stored.epoch_utc.startswith("2024-04-18T21:00")
+    assert stored.frame == Frame.EM_ROTATING.value and stored.epoch_utc.startswith(
+        "2024-04-18T21:00"
+    )
     np.testing.assert_array_equal(stored.t_s, 900.0 * np.arange(13))
     with h5py.File(out) as f:
         for key in ("time/t_s", "trajectory/states", "trajectory/states_eme2000"):
             assert "units" in f[key].attrs and "frame" in f[key].attrs and "epoch" in f[key].attrs
     message = read_oem(oem)
     system = {"mass_ratio": 0.01215, "length_unit_m": 384747960.0, "time_unit_s": 375235.2}
-    frame = StateFrame.of(Frame.EM_ROTATING, Epoch.from_utc("2024-04-18T21:00:00"), system, where="")
+    frame = StateFrame.of(
+        Frame.EM_ROTATING, Epoch.from_utc("2024-04-18T21:00:00"), system, where=""
+    )
     for k, segment in enumerate(message.segments):
         first = frame.to_eme2000(stored.states_si[k, :1], np.zeros(1))
         assert_within_printed(segment.states_si[:1], first, _KM)

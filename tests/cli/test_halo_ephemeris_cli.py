@@ -19,13 +19,28 @@ from liaison_cli.cli import app
 from liaison_cli.results.trajectory_file import read_trajectories
 
 runner = CliRunner()
-ARGS = ["halo", "--point", "L2", "--family", "south", "--jacobi", "3.09", "--model", "ephemeris",
-        "--epoch", "2024-04-18T21:00:00", "--days", "10"]
+ARGS = [
+    "halo",
+    "--point",
+    "L2",
+    "--family",
+    "south",
+    "--jacobi",
+    "3.09",
+    "--model",
+    "ephemeris",
+    "--epoch",
+    "2024-04-18T21:00:00",
+    "--days",
+    "10",
+]
 
 
 def test_quasi_halo_json_files_and_yaml(tmp_path):
     out, oem = tmp_path / "qh.h5", tmp_path / "qh.oem"
-    result = runner.invoke(app, [*ARGS, "--json", "-o", str(out), "--oem", str(oem), "--step", "1h"])
+    result = runner.invoke(
+        app, [*ARGS, "--json", "-o", str(out), "--oem", str(oem), "--step", "1h"]
+    )
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
     assert max(summary["position_residuals_m"]) <= 1.0  # issue 12 acceptance
