@@ -22,6 +22,7 @@ from liaison_cli.cli.export_run import (
     run_tdm,
 )
 from liaison_cli.cli.navdata import TIME_SYSTEMS, write_message
+from liaison_cli.cli.units import parse_duration_s
 from liaison_cli.results import check_output_file
 
 
@@ -65,6 +66,17 @@ def export(
             show_default=False,
         ),
     ] = None,
+    step: Annotated[
+        str | None,
+        typer.Option(
+            "--step",
+            help="Write the truth OEM every STEP (60s, 10min), propagated again from the "
+            "stored truth at t = 0 with the scenario's dynamics, instead of at the stored "
+            "epochs (output.store_every_s, 30 min by default: too sparse to interpolate "
+            "LPF's perilune).",
+            show_default=False,
+        ),
+    ] = None,
     time_system: Annotated[
         str,
         typer.Option(
@@ -92,6 +104,11 @@ def export(
         )
     if estimate and oem is None:
         raise typer.BadParameter("--estimate chooses what the OEM holds: give --oem FILE too")
+    if step is not None and (estimate or oem is None):
+        raise typer.BadParameter(
+            "--step resamples the truth OEM (the estimate exists at the stored epochs only)"
+        )
+    step_s = None if step is None else parse_duration_s(step, "--step")
     with console.reporting_errors():
         stored: RunExport = read_run(results, run)
         outputs = [p for p in (oem, tdm) if p is not None]
@@ -101,7 +118,7 @@ def export(
             check_output_file(path, force=True)
         messages: list[tuple[Path, str, str]] = []
         if oem is not None:
-            text, what = run_oem(stored, time_system=time_system, estimate=estimate)
+            text, what = run_oem(stored, time_system=time_system, estimate=estimate, step_s=step_s)
             messages.append((oem, text, what))
         if tdm is not None:
             text, what = run_tdm(stored, time_system=time_system)

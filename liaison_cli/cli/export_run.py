@@ -23,11 +23,13 @@ from liaison_cli.cli.navdata import (
     header,
     interpolation_warnings,
     message_epochs,
+    sample_times,
     split_comment,
 )
+from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
 from liaison_cli.scenario import load_scenario_text
-from liaison_cli.scenario.assemble import assemble_campaign
+from liaison_cli.scenario.assemble import assemble, assemble_campaign
 from liaison_cli.time import Epoch
 
 #: Significant bits of the stored float32 errors are at least this (results/io.py keeps 16):
@@ -103,11 +105,52 @@ def _method_comments(export: RunExport, what: str) -> tuple[str, ...]:
     )
 
 
-def run_oem(export: RunExport, *, time_system: str, estimate: bool) -> tuple[str, str]:
-    """Return the OEM text of the run's truth (or estimate and covariance) and a summary."""
+#: A re-propagated truth must meet the stored one this closely (m) at the stored epochs.
+_REPROPAGATION_TOLERANCE_M = 1e-3
+
+
+def finer_truth(export: RunExport, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(t_s (T,), states (n_sc, T, 6))``: the truth every ``step_s`` over the stored
+    arc, propagated again from the stored truth at ``t = 0`` with the scenario's truth
+    dynamics (the scenario text in the file), and checked against the stored truth at the
+    stored epochs.
+
+    Raises
+    ------
+    ExportError
+        When the propagation does not reproduce the stored truth (to 1 mm).
+    """
+    result = export.stored.result
+    stored_t = np.asarray(result.t_s, dtype=float)
+    truth = np.asarray(result.truth_states, dtype=float)
+    scenario = load_scenario_text(
+        export.stored.scenario_text, source=f"{export.path}:scenario/text"
+    )
+    dynamics = assemble(scenario).dynamics
+    t_s = sample_times(float(stored_t[-1]), step_s)
+    grid = np.union1d(t_s, stored_t)
+    states = propagate(dynamics, truth[:, 0], grid).states  # (n_sc, len(grid), 6)
+    miss = np.abs(states[:, np.searchsorted(grid, stored_t), :3] - truth[:, :, :3]).max()
+    if not miss <= _REPROPAGATION_TOLERANCE_M:
+        raise ExportError(
+            f"{export.path}: the truth propagated again from t = 0 with the file's scenario "
+            f"misses the stored truth by {miss:.3g} m (more than 1 mm): the file was written "
+            "by another version of liaison? Export without --step (the stored epochs)"
+        )
+    return t_s, states[:, np.searchsorted(grid, t_s)]
+
+
+def run_oem(
+    export: RunExport, *, time_system: str, estimate: bool, step_s: float | None = None
+) -> tuple[str, str]:
+    """Return the OEM text of the run's truth (or estimate and covariance) and a summary;
+    ``step_s``: the truth propagated again every ``step_s`` (:func:`finer_truth`) instead of
+    the stored epochs."""
     result = export.stored.result
     t_s = np.asarray(result.t_s, dtype=float)
     truth = np.asarray(result.truth_states, dtype=float)  # (n_sc, T, 6)
+    if step_s is not None and not estimate:
+        t_s, truth = finer_truth(export, step_s)
     n_sc = truth.shape[0]
     covariances = None
     if estimate:
@@ -137,8 +180,8 @@ def run_oem(export: RunExport, *, time_system: str, estimate: bool) -> tuple[str
             t_s,
             export.spacecraft,
             mapped,
-            "the file stores states every output.store_every_s; run with a smaller one (60 s "
-            "for LPF), or write the truth finely with liaison propagate --step 60s",
+            "the file stores states every output.store_every_s: export the truth with --step "
+            "60s, or run the scenario with output.store_every_s: 60",
         )
     )
     epochs = message_epochs(export.frame.epoch, t_s, time_system)

@@ -183,6 +183,13 @@ class StateFrame:
         return 0.5 * (P + np.swapaxes(P, 1, 2))
 
 
+def sample_times(duration_s: float, step_s: float) -> np.ndarray:
+    """``(T,)`` 0, step, 2 step, ... and ``duration_s`` itself (the last step shorter)."""
+    n = int(np.floor(duration_s / step_s + 1e-9))
+    t = step_s * np.arange(n + 1, dtype=float)
+    return t if duration_s - t[-1] <= 1e-9 * duration_s else np.append(t, duration_s)
+
+
 def message_epochs(
     epoch: Epoch, t_s: np.ndarray, time_system: str, *, decimals: int = EPOCH_DECIMALS
 ) -> Epochs:
@@ -227,6 +234,7 @@ __all__ = [
     "interpolation_error_m",
     "interpolation_warnings",
     "message_epochs",
+    "sample_times",
     "split_comment",
     "trajectory_oem",
     "write_message",

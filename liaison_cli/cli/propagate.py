@@ -16,6 +16,7 @@ from liaison_cli.cli.navdata import (
     ExportError,
     StateFrame,
     interpolation_warnings,
+    sample_times,
     trajectory_oem,
     write_message,
 )
@@ -27,13 +28,6 @@ from liaison_cli.results.layout import StateReference
 from liaison_cli.results.trajectory_file import write_trajectories
 from liaison_cli.scenario import load_default_scenario, load_scenario
 from liaison_cli.scenario.assemble import assemble, resolved_parameters
-
-
-def sample_times(duration_s: float, step_s: float) -> np.ndarray:
-    """``(T,)`` 0, step, 2 step, ... and ``duration_s`` itself (the last step shorter)."""
-    n = int(np.floor(duration_s / step_s + 1e-9))
-    t = step_s * np.arange(n + 1, dtype=float)
-    return t if duration_s - t[-1] <= 1e-9 * duration_s else np.append(t, duration_s)
 
 
 @app.command()

@@ -200,6 +200,43 @@ def test_export_estimate_carries_a_covariance_and_utc_epochs_start_at_epoch_utc(
     _ndm(oem)  # ccsds-ndm reads the covariance section without a warning
 
 
+def test_export_step_propagates_the_truth_again_through_the_stored_states(campaign, tmp_path):
+    """--step 600s: 19 states over the 3 hours, every sixth at a stored epoch and equal to the
+    stored truth mapped (the re-propagation is checked to 1 mm inside; here to 1 mm too)."""
+    oem = tmp_path / "fine.oem"
+    result = runner.invoke(app, ["export", str(campaign), "--oem", str(oem), "--step", "600s"])
+    assert result.exit_code == 0, result.output
+    stored = read_campaign(campaign)
+    r = stored.result
+    frame = _frame(stored)
+    message = read_oem(oem)
+    for k, segment in enumerate(message.segments):
+        assert len(segment.epochs) == 19
+        at_stored = segment.states_si[::3]  # 600 s steps, 1800 s stored stride
+        expected = frame.to_eme2000(r.truth_states[k], r.t_s)
+        assert np.abs(at_stored[:, :3] - expected[:, :3]).max() <= 1e-3
+        assert_within_printed(segment.states_si[0], expected[0], _KM)
+    bad = runner.invoke(app, ["export", str(campaign), "--oem", str(oem), "--estimate",
+                              "--step", "60s"])  # fmt: skip
+    assert bad.exit_code == 2 and "--step" in bad.output
+
+
+def test_bad_export_requests_exit_2_with_a_message(campaign, tmp_path):
+    oem = tmp_path / "x.oem"
+    cases = [
+        (["export", str(campaign), "--run", "7", "--oem", str(oem)], "runs 0 to 1"),
+        (["export", str(campaign)], "nothing to write"),
+        (["export", str(campaign), "--oem", str(oem), "--time-system", "GPS"], "TDB, UTC"),
+        (["export", str(tmp_path / "missing.h5"), "--oem", str(oem)], "missing.h5"),
+    ]
+    for args, words in cases:
+        result = runner.invoke(app, args)
+        assert result.exit_code == 2, (args, result.output)
+        assert words in result.output, (args, result.output)
+        assert "Traceback" not in result.output
+    assert not oem.exists()
+
+
 def test_jacobian_is_exact_for_the_affine_mapping(campaign):
     """f(x1) - f(x2) = J (x1 - x2) at one epoch, for random pairs: the mapping is affine in the
     state (docs/design/frames.md), so its finite-difference Jacobian is exact."""
