@@ -201,6 +201,11 @@ def filter_model(setup: CampaignSetup, inputs: CampaignInputs) -> FilterModel:
         process_noise_form=inputs.process_noise_form,
         process_noise=inputs.process_noise,
         residual_limit_sigma=setup.filter.residual_limit_sigma,
+        residual_edit_sigma=(
+            float("inf")
+            if setup.filter.residual_edit_sigma is None
+            else setup.filter.residual_edit_sigma
+        ),
     )
 
 

@@ -113,6 +113,9 @@ class FilterSettings:
     process_noise: tuple[float, ...] = ()  # per spacecraft (sigma_m_s2 or q_m2_s3); () = zero
     substeps: int = 1  # fixed 8th-order steps per measurement interval
     residual_limit_sigma: float = 1e3  # |nu| > limit sqrt(S) flags the run diverged
+    #: residual editing: |nu| > edit sqrt(S) rejects the measurement; None: campaigns do not
+    #: edit (their noise is Gaussian by construction), `liaison estimate` edits at 5 sigmas
+    residual_edit_sigma: float | None = None
     bias_strategy: BiasStrategy = BiasStrategy.NEGLECTED
     clock_strategy: BiasStrategy = BiasStrategy.NEGLECTED  # for CampaignSetup.clocks
 

@@ -49,6 +49,11 @@ STATUS_DIVERGED = int(RunStatus.DIVERGED)
 _H_DYN = 12  # nonzero state partials of one measurement (range-rate), before its parameters
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
 RUN_LANES = 4
+#: What :func:`_measurement_update` did with a measurement: applied it, refused it (the run
+#: diverged), or rejected it by residual editing (FilterModel.residual_edit_sigma).
+UPDATE_DONE = 0
+UPDATE_REFUSED = 1
+UPDATE_EDITED = 2
 
 
 @numba.njit(cache=True)
@@ -194,7 +199,7 @@ def _covariance_broken(P):
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
 @numba.njit(cache=True, error_model="numpy")
 def _measurement_update(
-    x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
+    x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC
 ):
     """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the pre-fit
     residual ``nu``, the sparse partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval,
@@ -206,8 +211,10 @@ def _measurement_update(
     Joseph form ``(I - K H) P (I - K H)^T - (I - K H) C N^T K^T - K N C^T (I - K H)^T +
     K (N B N^T + R) K^T`` expands to ``P - K u^T - u K^T + S K K^T`` (for any gain K: the
     form keeps its first-order insensitivity to gain errors); ``C <- (I - K H) C - K N B``.
-    Returns ``(S, ok)``: ``ok`` is False, and nothing is updated, when S is not a positive
-    finite number or ``|nu| > divergence_sigma sqrt(S)``.
+    ``limits = [divergence_sigma, edit_sigma]`` (2,). Returns ``(S, code)``: ``UPDATE_DONE``;
+    ``UPDATE_REFUSED``, nothing updated, when S is not a positive finite number or ``|nu| >
+    divergence_sigma sqrt(S)``; ``UPDATE_EDITED``, nothing updated, when ``|nu| > edit_sigma
+    sqrt(S)`` (residual editing: the measurement is rejected, the run goes on).
     """
     n = P.shape[0]
     q = C.shape[1]
@@ -234,9 +241,11 @@ def _measurement_update(
             u[i] += C[i, cidx[a]] * cval[a]
     S = hph + 2.0 * hcn + nbn + R
     if not (S > 0.0) or not np.isfinite(S):
-        return S, False
-    if abs(nu) > divergence_sigma * np.sqrt(S):
-        return S, False
+        return S, UPDATE_REFUSED
+    if abs(nu) > limits[0] * np.sqrt(S):
+        return S, UPDATE_REFUSED
+    if abs(nu) > limits[1] * np.sqrt(S):
+        return S, UPDATE_EDITED
     for i in range(n):
         Kg[i] = u[i] / S
     for i in range(n):
@@ -260,7 +269,7 @@ def _measurement_update(
                 C[i, j] -= Kg[i] * hC[j]
     for i in range(n):
         x[i] += Kg[i] * nu
-    return S, True
+    return S, UPDATE_DONE
 
 
 # ---------------------------------------------------------------------------------------------
@@ -353,7 +362,7 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
 
 @numba.njit(**_STEP)
 def _update_runs(
-    group, Qs, B, b0, data, r0, k, links, dt_ref, frame_rate_rad_s, divergence_sigma, work, book
+    group, Qs, B, b0, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book
 ):
     """Time and measurement updates of the group's active runs at epoch ``k`` (``t_s[k]``).
     Returns the number of runs failed.
@@ -362,7 +371,9 @@ def _update_runs(
     else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (:func:`_time_update`, then
     :func:`~liaison_cli.estimation.process_noise.add_process_noise`), then the measurements one
     scalar at a time; one that :func:`_measurement_update` refuses fails the run
-    (``STATUS_DIVERGED``) there, the rest of its epoch left as it was.
+    (``STATUS_DIVERGED``) there, the rest of its epoch left as it was; one it edits out
+    (beyond ``limits[1]`` sigmas) keeps its pre-fit residual with a NaN NIS, and the run goes
+    on (``limits`` (2,): the divergence and editing thresholds, sigmas of the innovation).
 
     ``group = (xs, Ps, Cs, Phi, active)``: the group's estimates (nr, n), covariances (nr, n,
     n), cross-covariances (nr, n, q), STMs (nr, n_sc, 6, 6) and active flags (nr,); ``Qs``
@@ -424,15 +435,15 @@ def _update_runs(
             h += nb
             R = sigma[k - 1, jo] * sigma[k - 1, jo]
             nu = meas - h
-            S_nu, ok = _measurement_update(
-                x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, divergence_sigma, u, Kg, hC
+            S_nu, code = _measurement_update(
+                x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC
             )
-            if not ok:
+            if code == UPDATE_REFUSED:
                 _fail_run(status, fail_epoch, active, r, rr, k, STATUS_DIVERGED)
                 n_failed += 1
                 break
             resid[r, k - 1, jo] = nu
-            nis[r, k - 1, jo] = nu * nu / S_nu
+            nis[r, k - 1, jo] = nu * nu / S_nu if code == UPDATE_DONE else np.nan
     return n_failed
 
 
@@ -532,7 +543,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
     # tuple): numba's parfor array analysis confused the temporaries of such unpacking with
     # those of the inlined steps ("Dimension mismatch").
     model_id, params, n_sub = model.model_id, model.params, model.n_sub
-    length_m, time_s, divergence_sigma = model.length_m, model.time_s, model.divergence_sigma
+    length_m, time_s = model.length_m, model.time_s
+    limits = np.array([model.divergence_sigma, model.edit_sigma])  # _measurement_update
     q_form, q_value = model.q_form, model.q_value
     t_s, y, sigma = problem.t_s, problem.measurements, problem.measurement_sigma
     initiator, transponder, kind = problem.initiator, problem.transponder, problem.observable_kind
@@ -610,7 +622,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
                     links,
                     dt_ref,
                     frame_rate_rad_s,
-                    divergence_sigma,
+                    limits,
                     work,
                     book,
                 )
@@ -638,6 +650,7 @@ class _KernelModel(NamedTuple):
     q_form: int
     q_value: np.ndarray
     divergence_sigma: float
+    edit_sigma: float
 
 
 #: :class:`FilterProblem` as the kernel takes it: a namedtuple (which numba unboxes) of its
@@ -667,6 +680,7 @@ def _kernel_arguments(
         q_form=model.process_noise_form.kernel_code,
         q_value=np.asarray(model.process_noise, dtype=float),
         divergence_sigma=float(model.residual_limit_sigma),
+        edit_sigma=float(model.residual_edit_sigma),
     )
     fields = {name: getattr(problem, name) for name in _KernelProblem._fields}
     for name in ("initiator", "transponder", "observable_kind"):

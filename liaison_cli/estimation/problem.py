@@ -45,6 +45,11 @@ class FilterModel:
         ``CONTINUOUS``); zeros: none.
     residual_limit_sigma : float
         A pre-fit residual beyond this many sigmas of its innovation flags the run diverged.
+    residual_edit_sigma : float
+        Residual editing: a pre-fit residual beyond this many sigmas of its innovation (and
+        within ``residual_limit_sigma``) is rejected, the measurement not used and the run
+        going on; its residual is kept and its NIS is NaN (FilterOutputs). ``inf`` (the
+        default): no editing.
     """
 
     model_id: int
@@ -56,6 +61,7 @@ class FilterModel:
     process_noise_form: ProcessNoiseForm
     process_noise: np.ndarray
     residual_limit_sigma: float
+    residual_edit_sigma: float = float("inf")
 
     def __post_init__(self) -> None:
         if not (self.length_unit_m > 0.0 and self.time_unit_s > 0.0):
@@ -90,6 +96,11 @@ class FilterModel:
         if not self.residual_limit_sigma > 0.0:
             raise InputError(
                 f"residual_limit_sigma must be positive, got {self.residual_limit_sigma!r}"
+            )
+        if not self.residual_edit_sigma > 0.0:
+            raise InputError(
+                f"residual_edit_sigma must be positive (inf: no editing), got "
+                f"{self.residual_edit_sigma!r}"
             )
 
     def check(self, problem: FilterProblem) -> None:
@@ -275,7 +286,8 @@ class FilterOutputs:
         (SI: m, m/s, the parameters' units).
     residuals, nis : np.ndarray
         ``(R, K, m)`` pre-fit residuals (units of each observable) and their normalised squares
-        ``nu^2 / S``; NaN where no measurement.
+        ``nu^2 / S``; NaN where no measurement. A measurement rejected by residual editing
+        (FilterModel.residual_edit_sigma) has its residual and a NaN NIS (:meth:`edited`).
     nees : np.ndarray
         ``(R, K+1)`` normalised estimation error squared over all ``n`` estimated states (NaN
         where P is indefinite by rounding).
@@ -334,6 +346,11 @@ class FilterOutputs:
                     f"filter outputs: {name} is {array.dtype} {array.shape}, expected "
                     f"{np.dtype(dtype)} {shape} (FilterOutputs.allocate(problem) makes them)"
                 )
+
+    def edited(self) -> np.ndarray:
+        """``(R, K, m)`` bool: the measurements residual editing rejected (a residual, no
+        NIS)."""
+        return np.isfinite(self.residuals) & np.isnan(self.nis)
 
     def runs(self, start: int, stop: int) -> FilterOutputs:
         """Return the outputs of runs ``start .. stop - 1`` (views: writes go through)."""

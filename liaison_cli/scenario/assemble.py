@@ -518,6 +518,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             process_noise=(f.process_noise,) * len(names),
             substeps=f.substeps,
             residual_limit_sigma=f.residual_limit_sigma,
+            residual_edit_sigma=f.residual_edit_sigma,
             bias_strategy=strategy,
             clock_strategy=clock_strategy,
         ),

@@ -94,7 +94,16 @@ def read_campaign_sections(
 def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
     path = "filter"
     m = r.mapping(
-        value, path, (), ("a_priori_sigma", "process_noise", "substeps", "residual_limit_sigma")
+        value,
+        path,
+        (),
+        (
+            "a_priori_sigma",
+            "process_noise",
+            "substeps",
+            "residual_limit_sigma",
+            "residual_edit_sigma",
+        ),
     )
     if m is None:
         return None
@@ -144,6 +153,15 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
     if "residual_limit_sigma" in m:
         out["residual_limit_sigma"] = r.number(
             m, path, "residual_limit_sigma", "a positive number of sigmas", _positive
+        )
+    if "residual_edit_sigma" in m:  # residual editing (campaign/estimate.py)
+        limit = out.get("residual_limit_sigma") or FilterSectionSettings.residual_limit_sigma
+        out["residual_edit_sigma"] = r.number(
+            m,
+            path,
+            "residual_edit_sigma",
+            f"a positive number of sigmas below residual_limit_sigma ({limit:g})",
+            lambda v: 0.0 < v < limit,
         )
     if len(r.issues) > n_before:
         return None

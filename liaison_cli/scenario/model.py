@@ -418,6 +418,7 @@ class FilterSectionSettings:
     process_noise: float = 0.0
     substeps: int = 1
     residual_limit_sigma: float = 1000.0
+    residual_edit_sigma: float | None = None  # None: campaigns do not edit; estimate: 5
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
