@@ -57,6 +57,7 @@ def _root(
 
 # Each command module registers itself on `app` when imported.
 from liaison_cli.cli import (  # noqa: E402, F401
+    estimate,
     halo,
     linkbudget,
     observability,

@@ -17,10 +17,12 @@ from liaison_cli.results.sweep_file import SWEEP_FORMAT_NAME
 #: Kinds of liaison files, by their root ``format`` attribute.
 RESULTS = "results"
 SWEEP = "sweep"
-_KINDS = {FORMAT_NAME: RESULTS, SWEEP_FORMAT_NAME: SWEEP}
+ESTIMATE = "estimate"
+_KINDS = {FORMAT_NAME: RESULTS, SWEEP_FORMAT_NAME: SWEEP, "liaison_estimate": ESTIMATE}
 _DESCRIPTIONS = {
     RESULTS: "a liaison results file ('liaison run', 'liaison observability')",
     SWEEP: "a liaison sweep file ('liaison sweep')",
+    ESTIMATE: "a liaison estimate file ('liaison estimate')",
 }
 
 
