@@ -8,7 +8,6 @@ import json
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
 from ccsds_messages import header
 from typer.testing import CliRunner
