@@ -198,9 +198,7 @@ def _covariance_broken(P):
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
 @numba.njit(cache=True, error_model="numpy")
-def _measurement_update(
-    x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC
-):
+def _measurement_update(x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC):
     """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the pre-fit
     residual ``nu``, the sparse partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval,
     nc``; ``nc = 0``: nothing considered) and noise variance ``R``; ``u``, ``Kg`` (n,), ``hC``
