@@ -372,6 +372,38 @@ def bench_ccsds(repeats: int) -> list[tuple[str, float, str]]:
             ),
             ("liaison write_tdm, same TDM", t_write, ""),
         ]
+        # what `liaison estimate` does with it: read, then map to the scenario's observables
+        # with the UTC epochs converted to TDB seconds past the scenario epoch
+        # (the baseline scenario with range and range-rate measured, records from t = 60 s)
+        from liaison_cli.scenario import load_scenario_text
+        from liaison_cli.scenario.assemble import assemble_campaign
+        from liaison_cli.scenario.tracking_reader import tracking_from_tdm
+
+        baseline = (Path(__file__).parents[1] / "scenarios/paper/baseline.yaml").read_text()
+        both = baseline.replace("measurements: [range]", "measurements: [range, range_rate]")
+        setup = assemble_campaign(load_scenario_text(both))[0]
+        first = Epochs.parse_one("2024-04-18T21:01:00", "UTC")
+        seg = tdm.segments[0]
+        shifted = TdmSegment(
+            participants=seg.participants,
+            time_system="UTC",
+            range_epochs=first.offset_by(np.arange(len(seg.range_epochs)) * 60.0, decimals=3),
+            range_m=seg.range_m,
+            range_sigma_m=seg.range_sigma_m,
+            range_rate_epochs=first.offset_by(np.arange(len(seg.range_m)) * 60.0, decimals=3),
+            range_rate_m_s=seg.range_rate_m_s,
+            range_rate_sigma_m_s=seg.range_rate_sigma_m_s,
+        )
+        imported = Path(tmp) / "import.tdm"
+        imported.write_text(write_tdm(Tdm(header=tdm.header, segments=(shifted,))))
+        t_import = median_time(lambda: tracking_from_tdm(setup, read_tdm(imported)), repeats)
+        rows.append(
+            (
+                f"read_tdm + tracking_from_tdm (UTC -> TDB), {n_records:,} records",
+                t_import,
+                f"{t_import / t_floor:.1f}x the floor",
+            )
+        )
         try:
             from ccsds_ndm.ndm_io import NdmIo  # GPL-3: the test extra's reference parser
         except ImportError:

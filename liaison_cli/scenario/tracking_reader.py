@@ -45,9 +45,25 @@ def tdb_seconds_since(epochs: Epochs, epoch: Epoch) -> np.ndarray:
         d1, d2 = erfa.utctai(d1, d2)
     if epochs.time_system in ("UTC", "TAI"):
         d1, d2 = erfa.taitt(d1, d2)
-    d1, d2 = erfa.tttdb(d1, d2, erfa.dtdb(d1, d2, 0.0, 0.0, 0.0, 0.0))
+    d1, d2 = erfa.tttdb(d1, d2, _tdb_minus_tt_s(np.asarray(d1), np.asarray(d2)))
     e1, e2 = epoch.tdb_jd
     return (np.asarray(d1) - e1) * 86400.0 + (np.asarray(d2) - e2) * 86400.0
+
+
+def _tdb_minus_tt_s(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """TDB - TT at the geocentre, s (ERFA ``dtdb``), at TT Julian dates ``d1 + d2``.
+
+    ``dtdb`` sums ~800 periodic terms per call (15 us): a 40,000-record TDM would spend 0.6 s
+    in it. Evaluated on hourly nodes and interpolated linearly instead: its largest second
+    derivative (the annual 1.66 ms term, and the monthly ones) is ~1e-16 s/s^2, so the
+    interpolation error is below (3600 s)^2 / 8 * 1e-16 ~ 2e-10 s."""
+    if d1.size <= 64:
+        return erfa.dtdb(d1, d2, 0.0, 0.0, 0.0, 0.0)
+    base = float(d1.flat[0])
+    days = (d1 - base) + d2
+    nodes = np.arange(np.floor(days.min() * 24.0), np.ceil(days.max() * 24.0) + 1.0) / 24.0
+    values = erfa.dtdb(base, nodes, 0.0, 0.0, 0.0, 0.0)
+    return np.interp(days, nodes, values)
 
 
 def segment_lines(text: str) -> list[int]:

@@ -137,6 +137,13 @@ def test_utc_epochs_convert_to_tdb_seconds(setup):
     want = [Epoch.from_utc(t).seconds_since(setup.epoch) for t in texts]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-8)
     assert got[0] == pytest.approx(0.0, abs=1e-8)
+    # many epochs take the interpolated TDB - TT (hourly nodes): still within 10 ns
+    many = Epochs.parse_one("2024-04-18T21:00:00", "UTC").offset_by(
+        np.linspace(0.0, 14 * 86400.0, 301), decimals=3
+    )
+    got = tdb_seconds_since(many, setup.epoch)
+    want = [Epoch.from_utc(t).seconds_since(setup.epoch) for t in many.format()]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-8)
 
 
 def test_estimate_gives_run0_covariance(setup, campaign):
