@@ -22,10 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from liaison_cli.campaign.inputs import prepare_shared
+from liaison_cli.campaign.inputs import prepare_shared, truth_states
 from liaison_cli.campaign.monte_carlo import filter_model, filter_problem
 from liaison_cli.campaign.setup import CampaignSetup
-from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.estimation.parameters import ParameterRole, parameter_partials
@@ -223,7 +222,7 @@ def estimate(
     sigma = np.full((K, m), np.nan)
     y[0, inverse, data.observable] = data.value
     sigma[inverse, data.observable] = data.sigma
-    truth = propagate(setup.truth_dynamics, setup.initial_states_si, t_all).states
+    truth = truth_states(setup, t_all)
     x0 = np.zeros((1, shared.n_states))
     x0[0, :n_dyn] = truth[:, 0].reshape(-1) if x0_dyn is None else x0_dyn
     P0 = shared.P0.copy()

@@ -134,7 +134,7 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
     grid = measurement_grid(setup)
     t_meas = grid.t_s
     t_all = np.concatenate([[0.0], t_meas])
-    truth = propagate(system, setup.initial_states_si, t_all).states  # (n_sc, K+1, 6)
+    truth = truth_states(setup, t_all)  # (n_sc, K+1, 6)
     true_obs = true_observables(
         [o.spec for o in setup.observables],
         truth[:, 1:],
@@ -208,6 +208,17 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
         available=avail,
         nis_epochs=_nis_epochs(grid.scheduled()),
     )
+
+
+def truth_states(setup: CampaignSetup, t_s: np.ndarray) -> np.ndarray:
+    """``(n_sc, T, 6)`` the truth at ``t_s``: the initial states propagated by the truth
+    dynamics (one adaptive propagation, dense output), or a spacecraft's given trajectory
+    (``CampaignSetup.truth_trajectories``: an OEM)."""
+    truth = propagate(setup.truth_dynamics, setup.initial_states_si, t_s).states
+    for s, trajectory in enumerate(setup.truth_trajectories):
+        if trajectory is not None:
+            truth[s] = trajectory(t_s)
+    return truth
 
 
 def _nis_epochs(scheduled: np.ndarray) -> np.ndarray | None:

@@ -164,6 +164,10 @@ class CampaignSetup:
     requirement: Requirement | None = None
     filter_dynamics: Dynamics | None = None  # None: the truth's (set in __post_init__)
     epoch: Epoch | None = None
+    #: per spacecraft, None (its initial state propagated by truth_dynamics is its truth) or
+    #: a callable (T,) s -> (T, 6) SI states in the dynamics' frame: a trajectory given as
+    #: truth (an OEM, scenario/oem_truth.py); () : every spacecraft propagated
+    truth_trajectories: tuple[Callable[[np.ndarray], np.ndarray] | None, ...] = ()
 
     def __post_init__(self) -> None:
         if self.filter_dynamics is None:

@@ -69,9 +69,11 @@ from liaison_cli.scenario.model import (
     KeplerianState,
     LegSettings,
     LinkSettings,
+    OemTrajectory,
     RotatingState,
     Scenario,
 )
+from liaison_cli.scenario.oem_truth import initial_state_nd, truth_trajectories
 
 
 def _build_crtbp(settings: DynamicsSettings) -> CrtbpSystem:
@@ -301,6 +303,9 @@ def _resolve(
                 halos[source] = _design_halo(source, system, scenario, path)
             state_rot_nd, halo_period_s = halos[source]
             state_rot_nd = state_rot_nd.copy()
+        case OemTrajectory():  # `trajectory:` (scenario/oem_truth.py)
+            key = path.replace("initial_state", "trajectory")
+            state_rot_nd = initial_state_nd(source, system, scenario, key)
     state_rot_nd.setflags(write=False)
     with np.errstate(divide="ignore", invalid="ignore"):  # inf at a primary's centre, which
         jacobi = float(system.jacobi_constant(state_rot_nd))  # assemble then refuses
@@ -505,6 +510,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         truth_dynamics=dynamics,
         epoch=scenario.epoch,
         spacecraft=names,
+        truth_trajectories=truth_trajectories(scenario, dynamics),
         initial_states_si=units.state_to_si(
             np.stack([sc.state_rot_nd for sc in simulation.spacecraft])
         ),

@@ -155,7 +155,29 @@ class HaloState:
         return f"halo about {self.point}, {self.family} family, {size}"
 
 
-InitialState = RotatingState | KeplerianState | HaloState
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OemTrajectory:
+    """A spacecraft's truth from a CCSDS OEM (``trajectory: {oem: FILE, object: NAME}``):
+    the object's states interpolated as the OEM says and mapped to the dynamics' frame
+    (scenario/oem_truth.py); its state at t = 0 is the initial state.
+
+    Parameters
+    ----------
+    oem : str
+        The file as written in the scenario (relative to the scenario's directory).
+    object_name : str
+        OBJECT_NAME of the segment.
+    """
+
+    oem: str
+    object_name: str
+    kind: ClassVar[str] = "oem"
+
+    def describe(self) -> str:
+        return f"OEM {self.oem}, object {self.object_name}"
+
+
+InitialState = RotatingState | KeplerianState | HaloState | OemTrajectory
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -42,6 +42,7 @@ from liaison_cli.scenario.model import (
     InitialState,
     KeplerianState,
     ObservabilitySectionSettings,
+    OemTrajectory,
     RawSection,
     RotatingState,
     Scenario,
@@ -500,7 +501,7 @@ def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | 
     first_index: dict[str, int] = {}
     for i, item in enumerate(value):
         path = join_path("spacecraft", i)
-        m = r.mapping(item, path, ("name", "initial_state"))
+        m = r.mapping(item, path, ("name",), ("initial_state", "trajectory"))
         if m is None:
             out.append(None)
             continue
@@ -513,8 +514,26 @@ def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | 
             first_index[name] = i
         state_path = join_path(path, "initial_state")
         state = _read_state(r, m["initial_state"], state_path) if "initial_state" in m else None
+        state = _read_trajectory(r, m, path, state)  # `trajectory:` (scenario/oem_truth.py)
         out.append(SpacecraftSettings(name=name, initial_state=state) if name and state else None)
     return tuple(out) if all(out) else None
+
+
+def _read_trajectory(r: Reader, m: dict, path: str, state: InitialState | None):
+    """``trajectory: {oem: FILE, object: NAME}``, instead of ``initial_state``."""
+    if ("trajectory" in m) == ("initial_state" in m):
+        both = "both" if "trajectory" in m else "neither"
+        r.add(join_path(path, "initial_state"), "'initial_state' or 'trajectory'", both)
+        return None
+    if "trajectory" not in m:
+        return state
+    p = join_path(path, "trajectory")
+    t = r.mapping(m["trajectory"], p, ("oem", "object"))
+    if t is None:
+        return None
+    oem = r.text(t, p, "oem", "an OEM file (relative to the scenario)", re.compile(r".+"))
+    name = r.text(t, p, "object", "the OBJECT_NAME of an OEM segment", re.compile(r".+"))
+    return OemTrajectory(oem=oem, object_name=name) if oem and name else None
 
 
 def _read_state(r: Reader, value: Any, path: str) -> InitialState | None:
