@@ -19,7 +19,9 @@ from matplotlib.figure import Figure
 
 from liaison_cli.campaign.result import CampaignResult
 from liaison_cli.report import figures
+from liaison_cli.report.estimate_report import write_estimate_report
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
+from liaison_cli.results.estimate_file import is_estimate_file
 from liaison_cli.results.observability_file import has_observability, read_observability
 from liaison_cli.results.sweep_file import StoredSweep, case_group, is_sweep_file, read_sweep
 
@@ -93,6 +95,9 @@ def write_report(
         Path(directory) if directory else results_path.with_name(results_path.stem + "_report")
     )
     directory.mkdir(parents=True, exist_ok=True)
+    if is_estimate_file(results_path):  # `liaison estimate`: residuals (report/estimate_report.py)
+        markdown, drawn = write_estimate_report(results_path, directory, dpi=dpi)
+        return Report(markdown=markdown, figures=tuple(drawn), skipped=())
     w = _Writer(root=directory, dpi=dpi, directory=directory)
     if is_sweep_file(results_path):
         _sweep_report(w, results_path)

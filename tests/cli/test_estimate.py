@@ -90,6 +90,11 @@ def test_estimate_json_files_and_oem(files, tmp_path):
     read = read_oem(oem)
     assert [s.object_name for s in read.segments] == ["LUMIO", "LPF"]
     assert len(read.segments[0].epochs) == stored.arrays["t_s"].size
+    # liaison report draws the residuals from the file
+    run = runner.invoke(app, ["report", str(out), "-o", str(tmp_path / "rep")])
+    assert run.exit_code == 0, run.output
+    assert (tmp_path / "rep" / "residuals.png").stat().st_size > 0
+    assert "measurements used" in (tmp_path / "rep" / "report.md").read_text()
     # without a truth: errors null
     run = runner.invoke(app, [*args[:4], "-o", str(tmp_path / "b.h5"), "--no-truth", "--json"])
     assert run.exit_code == 0, run.output
