@@ -17,7 +17,9 @@ REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "scenarios" / "paper"
 runner = CliRunner()
 
-COMMANDS = ("run", "sweep", "report", "observability", "validate", "linkbudget", "halo")
+COMMANDS = (
+    "run", "sweep", "report", "observability", "validate", "linkbudget", "halo", "estimate"
+)  # fmt: skip
 
 
 def short(tmp_path: Path, *, hours: float = 3.0, runs: int = 2) -> Path:
