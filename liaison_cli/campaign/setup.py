@@ -113,6 +113,9 @@ class FilterSettings:
     process_noise: tuple[float, ...] = ()  # per spacecraft (sigma_m_s2 or q_m2_s3); () = zero
     substeps: int = 1  # fixed 8th-order steps per measurement interval
     residual_limit_sigma: float = 1e3  # |nu| > limit sqrt(S) flags the run diverged
+    #: residual editing: |nu| > edit sqrt(S) rejects the measurement; None: campaigns do not
+    #: edit (their noise is Gaussian by construction), `liaison estimate` edits at 5 sigmas
+    residual_edit_sigma: float | None = None
     bias_strategy: BiasStrategy = BiasStrategy.NEGLECTED
     clock_strategy: BiasStrategy = BiasStrategy.NEGLECTED  # for CampaignSetup.clocks
 
@@ -161,6 +164,10 @@ class CampaignSetup:
     requirement: Requirement | None = None
     filter_dynamics: Dynamics | None = None  # None: the truth's (set in __post_init__)
     epoch: Epoch | None = None
+    #: per spacecraft, None (its initial state propagated by truth_dynamics is its truth) or
+    #: a callable (T,) s -> (T, 6) SI states in the dynamics' frame: a trajectory given as
+    #: truth (an OEM, scenario/oem_truth.py); () : every spacecraft propagated
+    truth_trajectories: tuple[Callable[[np.ndarray], np.ndarray] | None, ...] = ()
 
     def __post_init__(self) -> None:
         if self.filter_dynamics is None:
