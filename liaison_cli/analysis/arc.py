@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.dynamics.propagate import Dynamics, propagate
 from liaison_cli.errors import InputError
 from liaison_cli.frames import CanonicalUnits
@@ -141,17 +142,12 @@ def step_transitions_along(
     in the Earth-Moon CRTBP. Cost: about 7 us per interval and spacecraft (3.7 s for a year
     at 60 s, two spacecraft).
     """
-    if not getattr(dynamics, "is_autonomous", True):
-        raise InputError(
-            f"step transitions along the truth assume autonomous dynamics (one propagation per "
-            f"interval length); the {dynamics.model} model depends on time, and propagating "
-            "each interval from its own start time is not implemented yet "
-            "(docs/design/dynamics.md, 'Open ends')"
-        )
     x = np.asarray(states_si, dtype=float)
     t = np.asarray(t_s, dtype=float)
     if x.ndim < 2 or x.shape[-2] != t.size or x.shape[-1] != 6:
         raise InputError(f"states_si must be (..., {t.size}, 6) for {t.size} epochs, got {x.shape}")
+    if not getattr(dynamics, "is_autonomous", True):
+        return _time_dependent_steps(dynamics, x, t, rtol)
     lead = x.shape[:-2]
     K = t.size - 1
     start = x[..., :-1, :].reshape(-1, K, 6)
@@ -176,6 +172,24 @@ def step_transitions_along(
             stm[lo:hi] = prop.stms[:, 1]
         out[:, group] = stm.reshape(start.shape[0], group.size, 6, 6)
     return out.reshape(lead + (K, 6, 6))
+
+
+def _time_dependent_steps(
+    dynamics: Dynamics, x: np.ndarray, t: np.ndarray, rtol: float
+) -> np.ndarray:
+    """Step transitions of a model that depends on time (the ephemeris): each interval is
+    propagated from its own start time and state, one propagation per interval (every
+    spacecraft of a fleet together, dynamics/fleet.py)."""
+    K = t.size - 1
+    out = np.empty(x.shape[:-2] + (K, 6, 6))
+    if K > 0 and not np.all(np.diff(t) > 0):
+        raise InputError("t_s must be strictly increasing")
+    for k in range(K):
+        prop = propagate_fleet(
+            dynamics, x[..., k, :], t[k : k + 2], with_stm=True, rtol=rtol, atol=rtol
+        )
+        out[..., k, :, :] = prop.stms[..., 1, :, :6]
+    return out
 
 
 def linearise_along_truth(
@@ -213,7 +227,7 @@ def linearise_along_truth(
         propagation without STM, exactly the campaign's (campaign.monte_carlo).
     """
     t = np.asarray(t_s, dtype=float)
-    prop = propagate(
+    prop = propagate_fleet(
         dynamics, np.asarray(initial_states_si, dtype=float), t, with_stm=cumulative_stms
     )
     states, stms = prop.states, prop.stms
@@ -227,7 +241,7 @@ def linearise_along_truth(
     sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (K, m)).copy()
     available = np.broadcast_to(np.asarray(available, dtype=bool), (K, m)).copy()
     partials = np.zeros((K, m, 6 * n_sc))
-    frame_rate_rad_s = 1.0 / dynamics.units.time_s
+    frame_rate_rad_s = dynamics.frame_rate_rad_s  # 1 / time_unit for the CRTBP, 0 inertial
     for j, spec in enumerate(specs):
         # the one measurement model (measurements/kernels.py), as the filter linearises it
         p = predict(spec, states[:, 1:], frame_rate_rad_s=frame_rate_rad_s)

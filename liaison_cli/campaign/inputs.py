@@ -24,7 +24,7 @@ from liaison_cli.campaign.availability import (
 from liaison_cli.campaign.regions import describe_regions, region_warnings
 from liaison_cli.campaign.result import CampaignWarning, ObservableAvailability
 from liaison_cli.campaign.setup import BiasRealisation, CampaignSetup, model_parameters
-from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.errors import InputError
 from liaison_cli.estimation.parameters import (
     Parameter,
@@ -134,7 +134,7 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
     grid = measurement_grid(setup)
     t_meas = grid.t_s
     t_all = np.concatenate([[0.0], t_meas])
-    truth = propagate(system, setup.initial_states_si, t_all).states  # (n_sc, K+1, 6)
+    truth = propagate_fleet(system, setup.initial_states_si, t_all).states  # (n_sc, K+1, 6)
     true_obs = true_observables(
         [o.spec for o in setup.observables],
         truth[:, 1:],

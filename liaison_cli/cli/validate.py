@@ -107,7 +107,11 @@ def _print_tables(resolved: dict[str, Any]) -> None:
         f"Scenario {resolved['name']!r}: {system['model']} ({system['name']})",
         ["quantity", "nondimensional", "SI"],
     )
-    table.add_row("mass ratio", f"{system['mass_ratio']:.10g}", "")
+    if "mass_ratio" in system:
+        table.add_row("mass ratio", f"{system['mass_ratio']:.10g}", "")
+    if "ephemeris" in system:  # the ephemeris model (scenario/assemble_ephemeris.py)
+        srp = "SRP on" if system["solar_radiation_pressure"] else "SRP off"
+        table.add_row("ephemeris", system["ephemeris"], f"{srp}, shadow {system['shadow']}")
     table.add_row("length unit", "1", f"{system['length_unit_m']:.10g} m")
     table.add_row("time unit", "1", f"{system['time_unit_s']:.10g} s")
     table.add_row("velocity unit", "1", f"{system['velocity_unit_m_s']:.10g} m/s")
@@ -117,7 +121,8 @@ def _print_tables(resolved: dict[str, Any]) -> None:
     console.print_table(table)
     for name, sc in resolved["spacecraft"].items():
         table = console.make_table(
-            f"{name}: {sc['initial_state_description']}", ["rotating frame, t = 0", "ND", "SI"]
+            f"{name}: {sc['initial_state_description']}",
+            [f"{sc.get('frame', 'em_rotating')} frame, t = 0", "ND", "SI"],
         )
         rows = zip(_COMPONENTS, sc["state_rot_nd"], sc["state_rot_si"], strict=True)
         for (component, unit), value_nd, value_si in rows:

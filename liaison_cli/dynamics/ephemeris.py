@@ -23,7 +23,10 @@ parameters ``(lanes, p)`` differ only in their tail (``params[P_SPACECRAFT]`` sa
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import ClassVar
 
 import numba
 import numpy as np
@@ -31,8 +34,9 @@ import numpy as np
 from liaison_cli import constants
 from liaison_cli.dynamics import ephemeris_data
 from liaison_cli.dynamics.ephemeris_data import Ephemeris, body_positions
+from liaison_cli.dynamics.model import DynamicParameter
 from liaison_cli.errors import InputError
-from liaison_cli.frames import CanonicalUnits
+from liaison_cli.frames import CanonicalUnits, Frame, Primary
 
 #: Model identifier of the ephemeris model in the propagator's dispatch (dynamics/propagate.py).
 EPHEMERIS_MODEL_ID = 1
@@ -58,6 +62,7 @@ P_SPACECRAFT = 12  # offset of the per-spacecraft block (Cr, area_m2, mass_kg)
 MODEL_HEADER_SIZE = 13
 #: Length of the per-spacecraft block at the end of the kernel parameters.
 SPACECRAFT_SIZE = 3
+_NO_PARAMETERS: Mapping[str, DynamicParameter] = MappingProxyType({})
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -121,6 +126,18 @@ class EphemerisSystem:
     units : CanonicalUnits
     table : np.ndarray
         The packed Chebyshev table (ephemeris_data.pack_tables).
+    fleet : tuple[SpacecraftSurface | None, ...]
+        The surfaces of a scenario's spacecraft, in scenario order (:meth:`for_fleet`); empty
+        for a model of one spacecraft. With a fleet, :attr:`kernel_params` is ``(n_sc, p)``,
+        one row per spacecraft (what the filter's per-lane parameters take), and
+        :func:`liaison_cli.dynamics.fleet.propagate_fleet` propagates each spacecraft with its
+        own row (``propagate`` takes one parameter array per call).
+
+    The Dynamics protocol (dynamics/model.py): the frame is Earth-centred inertial with the
+    ephemeris' axes (GCRF for the JPL DE files), which does not rotate
+    (``frame_rate_rad_s = 0``); the model depends on time (``is_autonomous = False``); it has
+    no STM parameter columns yet (``parameters`` empty: Cr as an estimated parameter needs
+    ``da/dCr`` in the kernels' parameter dispatch).
     """
 
     ephemeris_name: str
@@ -136,6 +153,46 @@ class EphemerisSystem:
     table: np.ndarray = field(repr=False)
     name: str = "ephemeris"
     model_id: int = EPHEMERIS_MODEL_ID
+    fleet: tuple[SpacecraftSurface | None, ...] = ()
+
+    # -- the Dynamics protocol (dynamics/model.py) -------------------------------------------
+    model: ClassVar[str] = "ephemeris"
+    frame: ClassVar[Frame] = Frame.EARTH_CENTRED_INERTIAL
+    frame_rate_rad_s: ClassVar[float] = 0.0
+    is_autonomous: ClassVar[bool] = False
+
+    @property
+    def parameters(self) -> Mapping[str, DynamicParameter]:
+        """No STM parameter columns yet (the kernels have no ``da/dCr``)."""
+        return _NO_PARAMETERS
+
+    def body_position_m(self, body: Primary, t_s: np.ndarray | float) -> np.ndarray:
+        """Return ``(*shape(t_s), 3)`` geocentric positions (m, ephemeris axes) of the Earth
+        (zero: the frame's origin) or the Moon (the packed ephemeris) at ``t_s`` s past the
+        epoch."""
+        t = np.asarray(t_s, dtype=float)
+        if Primary(body) is Primary.EARTH:
+            return np.zeros(t.shape + (3,))
+        moon = self.body_states_m(t.reshape(-1))[:, 0, :3]
+        return moon.reshape(t.shape + (3,))
+
+    @property
+    def n_spacecraft(self) -> int:
+        """Rows of :attr:`kernel_params` (1 without a fleet)."""
+        return max(1, len(self.fleet))
+
+    def for_fleet(self, surfaces: tuple[SpacecraftSurface | None, ...]) -> EphemerisSystem:
+        """The same model for several spacecraft, each with its own surface (None: no SRP
+        data, allowed only with SRP off)."""
+        if self.solar_radiation_pressure and any(s is None for s in surfaces):
+            raise InputError("solar radiation pressure needs every spacecraft's surface")
+        return replace(self, fleet=tuple(surfaces), spacecraft=None)
+
+    def for_spacecraft(self, i: int) -> EphemerisSystem:
+        """The one-spacecraft model of fleet member ``i`` (itself without a fleet)."""
+        if not self.fleet:
+            return self
+        return replace(self, spacecraft=self.fleet[i], fleet=())
 
     @classmethod
     def create(
@@ -224,7 +281,13 @@ class EphemerisSystem:
 
     @property
     def kernel_params(self) -> np.ndarray:
-        """``[model header | shared ephemeris table | Cr, area_m2, mass_kg]`` (module doc)."""
+        """``[model header | shared ephemeris table | Cr, area_m2, mass_kg]`` (module doc);
+        ``(n_sc, p)``, one row per fleet member, with a fleet."""
+        if self.fleet:
+            return np.stack([self.for_spacecraft(i)._params() for i in range(len(self.fleet))])
+        return self._params()
+
+    def _params(self) -> np.ndarray:
         sc = self.spacecraft.as_array() if self.spacecraft is not None else np.zeros(3)
         return np.concatenate([self.model_header, self.table, sc])
 
@@ -257,7 +320,7 @@ class EphemerisSystem:
 
     def acceleration_si(self, t_s: float, state_si: np.ndarray) -> tuple[np.ndarray, ...]:
         """Return ``(a (3,), da/dr (3, 3), da/dv (3, 3))`` in SI at one time and state."""
-        params = self.kernel_params
+        params = self._params()
         acc, dadr, dadv = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
         y = np.asarray(state_si, dtype=np.float64) / self.units.state_scale
         ephemeris_acceleration_partials(
@@ -268,7 +331,7 @@ class EphemerisSystem:
 
     def shadow_factor(self, t_s: float, position_m: np.ndarray) -> float:
         """``nu`` in [0, 1], the visible fraction of the solar disc at a geocentric position."""
-        p = self.kernel_params
+        p = self._params()
         mx, my, mz, sx, sy, sz = body_positions(p, int(p[P_TABLE]), float(t_s))
         r = np.asarray(position_m, dtype=np.float64)
         return float(
@@ -278,7 +341,7 @@ class EphemerisSystem:
     def shadow_gradient(self, t_s: float, position_m: np.ndarray) -> tuple[float, np.ndarray]:
         """``(nu, dnu/dr (3,) in 1/m)`` at a geocentric position: what the STM's SRP partial
         uses (zero gradient for the cylinder and in full sun or umbra)."""
-        p = self.kernel_params
+        p = self._params()
         mx, my, mz, sx, sy, sz = body_positions(p, int(p[P_TABLE]), float(t_s))
         r = np.asarray(position_m, dtype=np.float64)
         nu, gx, gy, gz = shadow_factor_gradient(

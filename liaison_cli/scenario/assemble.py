@@ -7,6 +7,7 @@ here, so that string dispatch happens in one place; the reader checks names agai
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -15,18 +16,9 @@ from typing import Any
 import numpy as np
 
 from liaison_cli import constants
-from liaison_cli.campaign.availability import (
-    losses_text,
-)
-from liaison_cli.campaign.budget import (
-    CampaignSize,
-    available_memory_bytes,
-    campaign_size,
-)
-from liaison_cli.campaign.monte_carlo import (
-    CampaignInputs,
-    prepare_campaign,
-)
+from liaison_cli.campaign.availability import losses_text
+from liaison_cli.campaign.budget import CampaignSize, available_memory_bytes, campaign_size
+from liaison_cli.campaign.monte_carlo import CampaignInputs, prepare_campaign
 from liaison_cli.campaign.setup import (
     BiasRealisation,
     BiasStrategy,
@@ -61,9 +53,14 @@ from liaison_cli.measurements.error_models import (
 from liaison_cli.measurements.link_budget import LinkLeg
 from liaison_cli.measurements.link_model import Crosslink
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
+from liaison_cli.scenario.assemble_ephemeris import (
+    build_ephemeris,
+    filter_dynamics,
+    model_record,
+    resolve_ephemeris_state,
+)
 from liaison_cli.scenario.link_checks import grid_issues, noise_issues
 from liaison_cli.scenario.model import (
-    DynamicsSettings,
     HaloState,
     InitialState,
     KeplerianState,
@@ -74,16 +71,18 @@ from liaison_cli.scenario.model import (
 )
 
 
-def _build_crtbp(settings: DynamicsSettings) -> CrtbpSystem:
+def _build_crtbp(scenario: Scenario) -> CrtbpSystem:
+    settings = scenario.dynamics
     units = CanonicalUnits(length_m=settings.length_unit_m, time_s=settings.time_unit_s)
     return CrtbpSystem(
         mass_ratio=settings.mass_ratio, units=units, name=settings.system or settings.model
     )
 
 
-#: ``dynamics.model`` -> constructor of the dynamics object.
-DYNAMICS_BUILDERS: Mapping[str, Callable[[DynamicsSettings], Dynamics]] = MappingProxyType(
-    {"crtbp": _build_crtbp}
+#: ``dynamics.model`` -> constructor of the dynamics object (from the scenario: the ephemeris
+#: model needs its epoch, arc and spacecraft surfaces).
+DYNAMICS_BUILDERS: Mapping[str, Callable[[Scenario], Dynamics]] = MappingProxyType(
+    {"crtbp": _build_crtbp, "ephemeris": build_ephemeris}
 )
 
 #: ``dynamics.system`` -> preset whose constants a scenario starts from.
@@ -101,9 +100,12 @@ class ResolvedSpacecraft:
     name : str
         The spacecraft's unique name.
     state_rot_nd : np.ndarray
-        ``(6,)`` rotating nondimensional state ``[x, y, z, vx, vy, vz]`` (read-only).
+        ``(6,)`` state ``[x, y, z, vx, vy, vz]`` at t = 0 in the model's frame and internal
+        units (read-only): rotating nondimensional for the CRTBP, Earth-centred inertial
+        (GCRF axes) in canonical Earth-Moon units for the ephemeris model.
     jacobi : float
-        Jacobi constant ``C = 2U - v^2`` of that state, nondimensional.
+        Jacobi constant ``C = 2U - v^2`` of that state, nondimensional (NaN for the
+        ephemeris model, which has none).
     source : InitialState
         The settings the state was resolved from.
     halo_period_s : float | None
@@ -154,7 +156,7 @@ def assemble(scenario: Scenario) -> Simulation:
     rotating frames coincide at the epoch); halo states are designed by
     :func:`liaison_cli.dynamics.halo.design_halo`.
     """
-    system = DYNAMICS_BUILDERS[scenario.dynamics.model](scenario.dynamics)
+    system = DYNAMICS_BUILDERS[scenario.dynamics.model](scenario)
     halos: dict[HaloState, tuple[np.ndarray, float]] = {}  # one design per distinct target
     spacecraft = tuple(
         _resolve(
@@ -284,6 +286,12 @@ def _resolve(
     halos: dict,
 ) -> ResolvedSpacecraft:
     halo_period_s = None
+    if system.model == "ephemeris":
+        index = [sc.name for sc in scenario.spacecraft].index(name)
+        state_si = resolve_ephemeris_state(source, system, scenario, path, halos, index)
+        state_nd = system.units.state_from_si(state_si)
+        state_nd.setflags(write=False)
+        return ResolvedSpacecraft(name=name, state_rot_nd=state_nd, jacobi=math.nan, source=source)
     match source:
         case RotatingState():
             state_rot_nd = np.array(source.state_rot_nd, dtype=float)
@@ -361,7 +369,7 @@ def resolved_parameters(scenario: Scenario, simulation: Simulation) -> dict[str,
             "model": scenario.dynamics.model,
             "name": system.name,
             "frame": system.frame.value,
-            "mass_ratio": system.mass_ratio,
+            **model_record(system),
             "length_unit_m": units.length_m,
             "time_unit_s": units.time_s,
             "velocity_unit_m_s": units.velocity_m_s,
@@ -372,6 +380,7 @@ def resolved_parameters(scenario: Scenario, simulation: Simulation) -> dict[str,
                 "initial_state_description": sc.source.describe(),
                 "state_rot_nd": sc.state_rot_nd.tolist(),
                 "state_rot_si": units.state_to_si(sc.state_rot_nd).tolist(),
+                "frame": system.frame.value,
                 "jacobi": sc.jacobi,
                 "halo_period_s": sc.halo_period_s,
             }
@@ -529,6 +538,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         ),
         after_day=after_day,
         requirement=requirement,
+        filter_dynamics=filter_dynamics(scenario, dynamics),
     )
     issues = campaign_issues(scenario, setup) + noise_issues(scenario, simulation)
     if issues:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from liaison_cli.scenario.ephemeris_reader import read_filter_dynamics
 from liaison_cli.scenario.checks import (
     MAX_CLOCK_DRIFT,
     MAX_CLOCK_OFFSET_S,
@@ -94,7 +95,10 @@ def read_campaign_sections(
 def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
     path = "filter"
     m = r.mapping(
-        value, path, (), ("a_priori_sigma", "process_noise", "substeps", "residual_limit_sigma")
+        value,
+        path,
+        (),
+        ("a_priori_sigma", "process_noise", "substeps", "residual_limit_sigma", "dynamics"),
     )
     if m is None:
         return None
@@ -145,6 +149,8 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
         out["residual_limit_sigma"] = r.number(
             m, path, "residual_limit_sigma", "a positive number of sigmas", _positive
         )
+    if "dynamics" in m:  # the filter's model, if not the truth's (ephemeris_reader.py)
+        out["dynamics_overrides"] = read_filter_dynamics(r, m["dynamics"], "filter.dynamics")
     if len(r.issues) > n_before:
         return None
     return FilterSectionSettings(**{k: v for k, v in out.items() if v is not None})

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.errors import InputError
 from liaison_cli.measurements.link_budget import LegBudget, LinkLeg
 from liaison_cli.measurements.link_model import (
@@ -106,7 +106,7 @@ def survey_links(
     initial_states_si = system.units.state_to_si(
         np.stack([sc.state_rot_nd for sc in simulation.spacecraft])
     )
-    states_si = propagate(system, initial_states_si, t_s).states  # (n_spacecraft, n_times, 6)
+    states_si = propagate_fleet(system, initial_states_si, t_s).states  # (n_spacecraft, n_times, 6)
     surveys = []
     for link in simulation.links:
         spheres = body_spheres(system, link.occultation_bodies, t_s)

@@ -51,9 +51,65 @@ class CrtbpSettings:
     time_unit_s: float
 
 
-#: The ``dynamics:`` section, a union tagged by ``model`` (today the CRTBP alone; the ephemeris
-#: model of issue 12 adds its settings class here and its reader in yaml_reader.py).
-DynamicsSettings = CrtbpSettings
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EphemerisSettings:
+    """``dynamics: {model: ephemeris, ...}``: Earth, Moon and Sun point masses from a JPL
+    ephemeris and cannonball solar radiation pressure (dynamics/ephemeris.py; read by
+    scenario/ephemeris_reader.py, docs/design/ephemeris.md "Scenarios").
+
+    Parameters
+    ----------
+    model : str
+        ``"ephemeris"``.
+    ephemeris : str
+        ``de405`` (the paper's), ``de421``, or the path of an SPK kernel (``.bsp``) as written
+        (relative to the scenario's folder).
+    bodies : tuple[str, ...]
+        The point masses: always ``("earth", "moon", "sun")`` (the kernel's).
+    solar_radiation_pressure : bool
+    shadow : str
+        ``conical``, ``cylindrical`` or ``none``.
+    gm_overrides_m3_s2 : tuple[tuple[str, float], ...]
+        ``(body, GM m^3/s^2)`` replacing the ephemeris' own GMs.
+    """
+
+    model: Literal["ephemeris"]
+    ephemeris: str = "de405"
+    bodies: tuple[str, ...] = ("earth", "moon", "sun")
+    solar_radiation_pressure: bool = True
+    shadow: str = "conical"
+    gm_overrides_m3_s2: tuple[tuple[str, float], ...] = ()
+
+
+#: The ``dynamics:`` section, a union tagged by ``model``: each model has its settings class
+#: here and its reader (yaml_reader.py, ephemeris_reader.py).
+DynamicsSettings = CrtbpSettings | EphemerisSettings
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SurfaceSettings:
+    """A spacecraft's cannonball SRP properties (``mass_kg``, ``srp_area_m2``, ``reflectivity``
+    keys of a spacecraft; the ephemeris model with SRP needs them)."""
+
+    mass_kg: float
+    srp_area_m2: float
+    reflectivity: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CartesianState:
+    """An initial state given as a Cartesian state (m, m/s) relative to the Earth or the Moon,
+    in the ephemeris' inertial axes (GCRF for the JPL DE files; ``frame: gcrf``), at the epoch.
+    Only with ``dynamics.model: ephemeris``."""
+
+    central_body: Primary
+    state_si: tuple[float, float, float, float, float, float]
+    frame: str = "gcrf"
+    kind: ClassVar[str] = "cartesian"
+
+    def describe(self) -> str:
+        """Return a one-line description for tables."""
+        return f"Cartesian about the {self.central_body.value}, {self.frame.upper()} axes, m and m/s"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -155,15 +211,17 @@ class HaloState:
         return f"halo about {self.point}, {self.family} family, {size}"
 
 
-InitialState = RotatingState | KeplerianState | HaloState
+InitialState = RotatingState | KeplerianState | HaloState | CartesianState
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SpacecraftSettings:
-    """One spacecraft: a unique name and how its initial state is given."""
+    """One spacecraft: a unique name, how its initial state is given, and its SRP surface
+    (None when the scenario gives none: needed by the ephemeris model with SRP only)."""
 
     name: str
     initial_state: InitialState
+    surface: SurfaceSettings | None = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -418,6 +476,10 @@ class FilterSectionSettings:
     process_noise: float = 0.0
     substeps: int = 1
     residual_limit_sigma: float = 1000.0
+    #: ``filter.dynamics``: how the filter's ephemeris model differs from the truth's, as
+    #: ``(key, value)``: ``solar_radiation_pressure`` (bool), ``shadow`` (str),
+    #: ``reflectivity_scale`` (float, the filter's Cr over the true one). Empty: the truth's.
+    dynamics_overrides: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -34,6 +34,13 @@ from liaison_cli.scenario.checks import (
     join_path,
     listing,
 )
+from liaison_cli.scenario.ephemeris_reader import (
+    SURFACE_KEYS,
+    ephemeris_scenario_issues,
+    read_cartesian,
+    read_ephemeris_dynamics,
+    read_surface,
+)
 from liaison_cli.scenario.links_reader import read_links
 from liaison_cli.scenario.model import (
     CrtbpSettings,
@@ -74,6 +81,7 @@ _STATE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # type -> r
     "rotating_nd": (("type", "state"), ()),
     "keplerian": (("type", "central_body", *_ELEMENTS), ("gm_m3_s2",)),
     "halo": (("type", "point", "family"), ("jacobi", "z_amplitude_m")),
+    "cartesian": (("type", "central_body", "state"), ("frame",)),
 }
 #: Central body -> (default GM for elements -> Cartesian, m^3/s^2; mean radius, m).
 _BODIES = {
@@ -322,6 +330,7 @@ def _read_scenario(r: Reader, data: Any, text: str, source_path: Path | None) ->
     )
     dynamics = _read_dynamics(r, top["dynamics"]) if "dynamics" in top else None
     spacecraft = _read_spacecraft(r, top["spacecraft"]) if "spacecraft" in top else None
+    ephemeris_scenario_issues(r, top, dynamics, spacecraft, epoch is not None)
     links = ()
     if "links" in top:
         names = _spacecraft_names(top.get("spacecraft"))
@@ -485,7 +494,7 @@ def _read_crtbp(r: Reader, value: dict) -> CrtbpSettings | None:
 
 #: ``dynamics.model`` -> the reader of that model's keys (the same names as
 #: ``assemble.DYNAMICS_BUILDERS``, tests/unit/scenario/test_dynamics_union.py checks it).
-_DYNAMICS_READERS = {"crtbp": _read_crtbp}
+_DYNAMICS_READERS = {"crtbp": _read_crtbp, "ephemeris": read_ephemeris_dynamics}
 
 
 def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | None:
@@ -500,7 +509,7 @@ def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | 
     first_index: dict[str, int] = {}
     for i, item in enumerate(value):
         path = join_path("spacecraft", i)
-        m = r.mapping(item, path, ("name", "initial_state"))
+        m = r.mapping(item, path, ("name", "initial_state"), SURFACE_KEYS)
         if m is None:
             out.append(None)
             continue
@@ -513,7 +522,14 @@ def _read_spacecraft(r: Reader, value: Any) -> tuple[SpacecraftSettings, ...] | 
             first_index[name] = i
         state_path = join_path(path, "initial_state")
         state = _read_state(r, m["initial_state"], state_path) if "initial_state" in m else None
-        out.append(SpacecraftSettings(name=name, initial_state=state) if name and state else None)
+        surface = read_surface(r, m, path)
+        if any(key in m for key in SURFACE_KEYS) and surface is None:
+            state = None
+        out.append(
+            SpacecraftSettings(name=name, initial_state=state, surface=surface)
+            if name and state
+            else None
+        )
     return tuple(out) if all(out) else None
 
 
@@ -530,7 +546,12 @@ def _read_state(r: Reader, value: Any, path: str) -> InitialState | None:
     kind = r.choice(value, path, "type", kinds)
     if kind is None or r.mapping(value, path, *_STATE_KEYS[kind]) is None:
         return None
-    read = {"rotating_nd": _read_rotating, "keplerian": _read_keplerian, "halo": _read_halo}[kind]
+    read = {
+        "rotating_nd": _read_rotating,
+        "keplerian": _read_keplerian,
+        "halo": _read_halo,
+        "cartesian": read_cartesian,
+    }[kind]
     return read(r, value, path)
 
 
