@@ -174,21 +174,41 @@ def step_transitions_along(
     return out.reshape(lead + (K, 6, 6))
 
 
+#: Length of the segments a time-dependent model's step transitions are taken from, s
+#: (:func:`_time_dependent_steps`).
+TIME_DEPENDENT_SEGMENT_S = 21_600.0
+
+
 def _time_dependent_steps(
-    dynamics: Dynamics, x: np.ndarray, t: np.ndarray, rtol: float
+    dynamics: Dynamics, x: np.ndarray, t: np.ndarray, rtol: float, segment_s: float | None = None
 ) -> np.ndarray:
-    """Step transitions of a model that depends on time (the ephemeris): each interval is
-    propagated from its own start time and state, one propagation per interval (every
-    spacecraft of a fleet together, dynamics/fleet.py)."""
+    """Step transitions of a model that depends on time (the ephemeris), where intervals of
+    one length do not share a transition. The arc is cut into segments of ``segment_s``
+    (6 h by default); each is propagated once with STMs from its first truth state, and
+    ``Phi(t_k, t_{k-1}) = Phi(t_k, s) Phi(t_{k-1}, s)^-1`` inside it (``s`` the segment's
+    start). A segment is short enough that ``Phi(., s)`` stays well conditioned (measured
+    against one propagation per interval: tests/unit/analysis/test_time_dependent_steps.py);
+    one propagation per interval would cost ~2 ms each, 90 s for the paper's 14 days.
+    Every spacecraft of a fleet is propagated with its own parameters (dynamics/fleet.py)."""
     K = t.size - 1
     out = np.empty(x.shape[:-2] + (K, 6, 6))
     if K > 0 and not np.all(np.diff(t) > 0):
         raise InputError("t_s must be strictly increasing")
-    for k in range(K):
+    segment_s = TIME_DEPENDENT_SEGMENT_S if segment_s is None else float(segment_s)
+    start = 0
+    while start < K:
+        stop = int(np.searchsorted(t, t[start] + segment_s, side="right")) - 1
+        stop = min(max(stop, start + 1), K)  # epochs start..stop, at least one interval
         prop = propagate_fleet(
-            dynamics, x[..., k, :], t[k : k + 2], with_stm=True, rtol=rtol, atol=rtol
+            dynamics, x[..., start, :], t[start : stop + 1], with_stm=True, rtol=rtol, atol=rtol
         )
-        out[..., k, :, :] = prop.stms[..., 1, :, :6]
+        phi = prop.stms[..., :6]  # (..., n, 6, 6) Phi(t_j, t_start)
+        # Phi(t_k, t_{k-1}) = Phi(t_k, s) Phi(t_{k-1}, s)^-1, i.e. solve X Phi_{k-1} = Phi_k
+        prev, cur = phi[..., :-1, :, :], phi[..., 1:, :, :]
+        out[..., start:stop, :, :] = np.swapaxes(
+            np.linalg.solve(np.swapaxes(prev, -1, -2), np.swapaxes(cur, -1, -2)), -1, -2
+        )
+        start = stop
     return out
 
 

@@ -4,6 +4,7 @@
 # 0.41 m^2, and reflectivities are set to 1.8 and 1.08, for LPF and LUMIO", start "18 April
 # 2024, 21:00:00 UTC", 14 days, time-derived ranging ("The other settings for the
 # high-fidelity analysis are the same": the link, filter and Monte Carlo of time_derived.yaml).
+# ephemeris_pn.yaml is the same with PN ranging (baseline.yaml's link).
 # Units: SI, angles in degrees where the key says _deg.  States are Earth-centred with the
 # ephemeris' axes (DE405 is ICRF-aligned: GCRF; docs/design/ephemeris.md, "Frame").
 name: paper-ephemeris
