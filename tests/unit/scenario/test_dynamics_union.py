@@ -26,7 +26,7 @@ def _issues(dynamics: str) -> tuple:
 
 def test_every_model_has_a_reader_and_a_builder():
     """The tag's two registries (schema in the reader, constructor in assemble) agree."""
-    assert set(_DYNAMICS_READERS) == set(DYNAMICS_BUILDERS) == {"crtbp"}
+    assert set(_DYNAMICS_READERS) == set(DYNAMICS_BUILDERS) == {"crtbp", "ephemeris"}
 
 
 @pytest.mark.parametrize(
@@ -51,8 +51,8 @@ def test_unknown_model_lists_the_known_ones_at_its_line():
     assert issue.key_path == "dynamics.model" and issue.line == 3
     assert "'crtbp'" in issue.expected and "did you mean 'crtbp'" in issue.hint
     # the model's keys are not checked against a model that does not exist
-    (issue,) = _issues("{model: ephemeris, ephemeris: de405, bodies: [earth, moon, sun]}")
-    assert issue.key_path == "dynamics.model" and "one of 'crtbp'" in issue.expected
+    (issue,) = _issues("{model: n_body, ephemeris: de405, bodies: [earth, moon, sun]}")
+    assert issue.key_path == "dynamics.model" and "'crtbp', 'ephemeris'" in issue.expected
 
 
 def test_missing_model_is_reported_alone():
