@@ -23,6 +23,13 @@ ephemeris
     integrate in the Earth-Moon canonical units); and the ephemeris evaluation's share of the
     propagation time: a fixed-step propagation (known number of right-hand sides, 12 per
     step) against a numba loop evaluating the Moon and Sun that many times.
+ephemeris-campaign
+    The paper's HFMres campaign (scenarios/paper/ephemeris.yaml: DE405, SRP, conical shadow,
+    time-derived ranging, 100 runs, 14 days, 60 s) against the same campaign in the CRTBP
+    (scenarios/paper/time_derived.yaml), ``run_campaign`` of each alternated in this process;
+    medians, the ratio (issue 12: <= 2x), and the Moon + Sun evaluations' share of the
+    ephemeris campaign: the filter's right-hand sides (runs x spacecraft x epochs x 12 stages
+    x substeps) timed as a numba loop of ``body_positions`` on a sample, scaled.
 sweep
     ``liaison sweep`` (a subprocess, as a user runs it) of N cases of the paper baseline
     (14 days, R runs each; the range sigma 1, 1.73, 3, 5.2, ... m, so every case does the same
@@ -225,6 +232,55 @@ def bench_ephemeris(repeats: int) -> list[tuple[str, float, str]]:
             ),
         ]
     return rows
+
+
+def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
+    import numba
+
+    from liaison_cli.campaign.inputs import prepare_shared
+    from liaison_cli.campaign.monte_carlo import run_campaign
+    from liaison_cli.dynamics.ephemeris import P_TABLE
+    from liaison_cli.dynamics.ephemeris_data import body_positions
+    from liaison_cli.scenario import load_scenario
+    from liaison_cli.scenario.assemble import assemble_campaign
+
+    @numba.njit
+    def evaluate_bodies(params, base, t):
+        total = 0.0
+        for i in range(t.shape[0]):
+            total += body_positions(params, base, t[i])[0]
+        return total
+
+    paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
+    crtbp, _ = assemble_campaign(load_scenario(paper / "time_derived.yaml"))
+    eph, _ = assemble_campaign(load_scenario(paper / "ephemeris.yaml"))
+    for setup in (crtbp, eph):
+        run_campaign(setup, n_runs=2)  # compile / load the numba cache
+    t_crtbp, t_eph = [], []
+    for _ in range(repeats):  # alternated, so that the machine's load hits both alike
+        for setup, times in ((crtbp, t_crtbp), (eph, t_eph)):
+            start = time.perf_counter()
+            run_campaign(setup)
+            times.append(time.perf_counter() - start)
+    med_crtbp, med_eph = statistics.median(t_crtbp), statistics.median(t_eph)
+    shared = prepare_shared(eph, seed=0)
+    n_rhs = (
+        eph.monte_carlo.n_runs * len(eph.spacecraft) * shared.t_meas.size * 12 * eph.filter.substeps
+    )
+    params = eph.truth_dynamics.kernel_params[0]
+    base = int(params[P_TABLE])
+    sample = np.linspace(0.0, eph.duration_s, 2_000_000)
+    evaluate_bodies(params, base, sample[:10])
+    t_sample = median_time(partial(evaluate_bodies, params, base, sample), repeats)
+    t_bodies = t_sample * n_rhs / sample.size
+    return [
+        (f"CRTBP paper campaign, time-derived, {crtbp.monte_carlo.n_runs} runs", med_crtbp,
+         "1x (baseline)"),
+        (f"ephemeris (HFMres) campaign, {eph.monte_carlo.n_runs} runs", med_eph,
+         f"{med_eph / med_crtbp:.2f}x the time"),
+        (f"  of which Moon + Sun evaluations ({n_rhs:,} filter RHS, scaled)", t_bodies,
+         f"{100 * t_bodies / med_eph:.0f}% share"),
+    ]  # fmt: skip
 
 
 def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, str]]:
@@ -630,7 +686,16 @@ def main() -> None:
     )
     parser.add_argument(
         "--only",
-        choices=("propagation", "ephemeris", "campaign", "sweep", "ccsds", "dask", "transfer"),
+        choices=(
+            "propagation",
+            "ephemeris",
+            "ephemeris-campaign",
+            "campaign",
+            "sweep",
+            "ccsds",
+            "dask",
+            "transfer",
+        ),
         help="one benchmark",
     )
     parser.add_argument("--dask-sweep", choices=("ci", "paper"), default="ci")
@@ -659,6 +724,10 @@ def main() -> None:
             f"{TOL:g} (canonical units for both); medians of {args.repeats} repeats"
         )
         _print(bench_ephemeris(args.repeats))
+    if args.only in (None, "ephemeris-campaign"):
+        repeats = args.repeats if args.only == "ephemeris-campaign" else min(args.repeats, 3)
+        print(f"ephemeris (HFMres) campaign against the CRTBP; {repeats} alternated repeats")
+        _print(bench_ephemeris_campaign(repeats))
     if args.only in (None, "sweep"):
         repeats = args.repeats if args.only == "sweep" else min(args.repeats, 3)
         print(f"sweep on a local process pool; {repeats} alternated repeats")

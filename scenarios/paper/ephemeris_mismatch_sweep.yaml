@@ -14,9 +14,13 @@ axes:
     - {solar_radiation_pressure: false}
     - {solar_radiation_pressure: false}
     - {solar_radiation_pressure: false}
+    - {solar_radiation_pressure: false}
+    - {solar_radiation_pressure: false}
   filter.process_noise:
     - {form: paper, sigma_m_s2: 0.0}
     - {form: paper, sigma_m_s2: 0.0}
     - {form: paper, sigma_m_s2: 1.0e-8}
     - {form: paper, sigma_m_s2: 1.0e-7}
-names: [shared-model, no-srp, no-srp-snc-1e-8, no-srp-snc-1e-7]
+    - {form: paper, sigma_m_s2: 1.0e-6}
+    - {form: paper, sigma_m_s2: 1.0e-5}
+names: [shared-model, no-srp, no-srp-snc-1e-8, no-srp-snc-1e-7, no-srp-snc-1e-6, no-srp-snc-1e-5]
