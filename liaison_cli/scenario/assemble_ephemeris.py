@@ -148,8 +148,9 @@ def model_record(system: Dynamics) -> dict[str, Any]:
         "shadow": system.shadow,
         "frame_axes": "GCRF (the JPL ephemeris' ICRF axes)",
         "spacecraft_surfaces": [
-            None if s is None else {"reflectivity": s.reflectivity, "srp_area_m2": s.area_m2,
-                                    "mass_kg": s.mass_kg}
+            None
+            if s is None
+            else {"reflectivity": s.reflectivity, "srp_area_m2": s.area_m2, "mass_kg": s.mass_kg}
             for s in system.fleet
         ],
     }

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from liaison_cli.scenario.ephemeris_reader import read_filter_dynamics
 from liaison_cli.scenario.checks import (
     MAX_CLOCK_DRIFT,
     MAX_CLOCK_OFFSET_S,
@@ -20,6 +19,7 @@ from liaison_cli.scenario.checks import (
     join_path,
     within,
 )
+from liaison_cli.scenario.ephemeris_reader import read_filter_dynamics
 from liaison_cli.scenario.model import (
     BiasSectionSettings,
     CampaignSettings,

@@ -59,10 +59,11 @@ def read_ephemeris_dynamics(r: Reader, value: dict) -> EphemerisSettings | None:
         r.add("dynamics.bodies", f"a list of the bodies {listing(BODIES)}", describe(bodies))
         ok = False
     else:
-        for i, body in enumerate(bodies):
-            if r.choice(bodies, "dynamics.bodies", i, BODIES, f"a body, one of {listing(BODIES)}"):
-                continue
-            ok = False
+        for i in range(len(bodies)):
+            if not r.choice(
+                bodies, "dynamics.bodies", i, BODIES, f"a body, one of {listing(BODIES)}"
+            ):
+                ok = False
         if ok and sorted(set(bodies)) != sorted(BODIES):
             r.add(
                 "dynamics.bodies",
@@ -113,9 +114,7 @@ def read_surface(r: Reader, m: dict, path: str) -> SurfaceSettings | None:
         if key not in m:
             r.add(join_path(path, key), f"all three of {listing(SURFACE_KEYS)}", "missing")
     mass = r.number(m, path, "mass_kg", "a mass from 0.1 to 1e6 kg", lambda x: 0.1 <= x <= 1e6)
-    area = r.number(
-        m, path, "srp_area_m2", "an area from 0 to 1e4 m^2", lambda x: 0.0 <= x <= 1e4
-    )
+    area = r.number(m, path, "srp_area_m2", "an area from 0 to 1e4 m^2", lambda x: 0.0 <= x <= 1e4)
     cr = r.number(
         m,
         path,

@@ -109,7 +109,9 @@ class CartesianState:
 
     def describe(self) -> str:
         """Return a one-line description for tables."""
-        return f"Cartesian about the {self.central_body.value}, {self.frame.upper()} axes, m and m/s"
+        return (
+            f"Cartesian about the {self.central_body.value}, {self.frame.upper()} axes, m and m/s"
+        )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -79,7 +79,9 @@ def test_sweep_of_the_filter_model(tmp_path):
         "axes:\n  filter.dynamics: [{}, {solar_radiation_pressure: false}]\n"
         "names: [shared, no-srp]\n"
     )
-    result = runner.invoke(app, ["sweep", str(spec), "-o", str(tmp_path / "s.h5"), "--workers", "1"])
+    result = runner.invoke(
+        app, ["sweep", str(spec), "-o", str(tmp_path / "s.h5"), "--workers", "1"]
+    )
     assert result.exit_code == 0, result.output
     assert "no-srp" in result.output and "2 case(s) run" in result.output
 

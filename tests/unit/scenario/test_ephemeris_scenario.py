@@ -72,7 +72,9 @@ def test_lpf_starts_at_the_papers_periselene_about_the_ephemeris_moon(paper):
     r, v = lpf[:3] - moon[:3], lpf[3:] - moon[3:]
     a, e, gm = 5737.4e3, 0.61, constants.GM_MOON_M3_S2
     assert np.linalg.norm(r) == pytest.approx(a * (1 - e), rel=1e-12)
-    assert np.linalg.norm(v) == pytest.approx(math.sqrt(gm * (2 / (a * (1 - e)) - 1 / a)), rel=1e-12)
+    assert np.linalg.norm(v) == pytest.approx(
+        math.sqrt(gm * (2 / (a * (1 - e)) - 1 / a)), rel=1e-12
+    )
     h = np.cross(r, v)
     assert math.degrees(math.acos(h[2] / np.linalg.norm(h))) == pytest.approx(57.83, abs=1e-9)
     node = np.cross([0.0, 0.0, 1.0], h)
@@ -115,7 +117,9 @@ def test_filter_dynamics_override_switches_srp_and_scales_cr():
     assert setup.truth_dynamics.solar_radiation_pressure
     assert not setup.filter_dynamics.solar_radiation_pressure
     setup, _ = assemble_campaign(
-        load_scenario_text(text.replace("solar_radiation_pressure: false", "reflectivity_scale: 1.1"))
+        load_scenario_text(
+            text.replace("solar_radiation_pressure: false", "reflectivity_scale: 1.1")
+        )
     )
     cr = [s.reflectivity for s in setup.filter_dynamics.fleet]
     assert cr == pytest.approx([1.1 * 1.08, 1.1 * 1.8], rel=1e-15)
@@ -143,7 +147,9 @@ def test_unknown_body_lists_the_known_ones():
     assert issue.line == _line_of(text, "bodies:")
     text = _text().replace("bodies: [earth, moon, sun]", "bodies: [earth, moon]")
     (issue,) = _issues(text)
-    assert issue.key_path == "dynamics.bodies" and "dropping one is not implemented" in issue.expected
+    assert (
+        issue.key_path == "dynamics.bodies" and "dropping one is not implemented" in issue.expected
+    )
 
 
 def test_srp_without_mass_or_area_is_refused_at_the_spacecraft():
@@ -157,7 +163,9 @@ def test_srp_without_mass_or_area_is_refused_at_the_spacecraft():
     (issue,) = _issues(text)
     assert issue.key_path == "spacecraft[1].srp_area_m2"
     # with SRP off no surface is needed
-    text = _text().replace("    mass_kg: 280.0 ", "    # ").replace("    srp_area_m2: 3.0 ", "    # ")
+    text = (
+        _text().replace("    mass_kg: 280.0 ", "    # ").replace("    srp_area_m2: 3.0 ", "    # ")
+    )
     text = text.replace("    reflectivity: 1.8 ", "    # ")
     text = text.replace("solar_radiation_pressure: true", "solar_radiation_pressure: false")
     assert assemble(load_scenario_text(text)).dynamics.fleet[1] is None
@@ -191,14 +199,17 @@ def test_malformed_and_missing_epochs():
 
 def test_cartesian_state_needs_the_ephemeris_model_and_filter_dynamics_too():
     text = (REPO / "scenarios" / "paper" / "baseline.yaml").read_text()
+    lumio = "[1.1473302, 0.0, -0.15142308, 0.0, -0.21994554, 0.0]"
     text = text.replace(
-        "      type: rotating_nd\n      state: [1.1473302, 0.0, -0.15142308, 0.0, -0.21994554, 0.0]",
+        f"      type: rotating_nd\n      state: {lumio}",
         "      type: cartesian\n      central_body: earth\n      state: [4.0e8, 0, 0, 0, 1000, 0]",
     )
     (issue,) = _issues(text)
     assert issue.key_path == "spacecraft[0].initial_state.type"
-    text = (REPO / "scenarios" / "paper" / "baseline.yaml").read_text().replace(
-        "  substeps: 1 ", "  dynamics: {solar_radiation_pressure: false}\n  substeps: 1 "
+    text = (
+        (REPO / "scenarios" / "paper" / "baseline.yaml")
+        .read_text()
+        .replace("  substeps: 1 ", "  dynamics: {solar_radiation_pressure: false}\n  substeps: 1 ")
     )
     with pytest.raises(ScenarioError) as info:
         assemble_campaign(load_scenario_text(text, source="b.yaml"))
