@@ -24,7 +24,7 @@ from liaison_cli.campaign.availability import (
 from liaison_cli.campaign.regions import describe_regions, region_warnings
 from liaison_cli.campaign.result import CampaignWarning, ObservableAvailability
 from liaison_cli.campaign.setup import BiasRealisation, CampaignSetup, model_parameters
-from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.errors import InputError
 from liaison_cli.estimation.parameters import (
     Parameter,
@@ -212,9 +212,10 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
 
 def truth_states(setup: CampaignSetup, t_s: np.ndarray) -> np.ndarray:
     """``(n_sc, T, 6)`` the truth at ``t_s``: the initial states propagated by the truth
-    dynamics (one adaptive propagation, dense output), or a spacecraft's given trajectory
+    dynamics (one adaptive propagation, dense output; each spacecraft with its own model
+    parameters, dynamics/fleet.py), or a spacecraft's given trajectory
     (``CampaignSetup.truth_trajectories``: an OEM)."""
-    truth = propagate(setup.truth_dynamics, setup.initial_states_si, t_s).states
+    truth = propagate_fleet(setup.truth_dynamics, setup.initial_states_si, t_s).states
     for s, trajectory in enumerate(setup.truth_trajectories):
         if trajectory is not None:
             truth[s] = trajectory(t_s)

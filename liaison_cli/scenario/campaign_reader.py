@@ -19,6 +19,7 @@ from liaison_cli.scenario.checks import (
     join_path,
     within,
 )
+from liaison_cli.scenario.ephemeris_reader import read_filter_dynamics
 from liaison_cli.scenario.model import (
     BiasSectionSettings,
     CampaignSettings,
@@ -103,6 +104,7 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
             "substeps",
             "residual_limit_sigma",
             "residual_edit_sigma",
+            "dynamics",
         ),
     )
     if m is None:
@@ -163,6 +165,8 @@ def _read_filter(r: Reader, value: Any) -> FilterSectionSettings | None:
             f"a positive number of sigmas below residual_limit_sigma ({limit:g})",
             lambda v: 0.0 < v < limit,
         )
+    if "dynamics" in m:  # the filter's model, if not the truth's (ephemeris_reader.py)
+        out["dynamics_overrides"] = read_filter_dynamics(r, m["dynamics"], "filter.dynamics")
     if len(r.issues) > n_before:
         return None
     return FilterSectionSettings(**{k: v for k, v in out.items() if v is not None})

@@ -87,9 +87,7 @@ def test_frame_bias_matches_the_iers_offsets():
     to first order, and a rotation (orthonormal, det 1)."""
     B = frames.ICRF_TO_EME2000
     da0, xi0, eta0 = -14.6 * MAS, -16.617 * MAS, -6.8192 * MAS
-    first_order = np.eye(3) + np.array(
-        [[0.0, da0, -xi0], [-da0, 0.0, -eta0], [xi0, eta0, 0.0]]
-    )
+    first_order = np.eye(3) + np.array([[0.0, da0, -xi0], [-da0, 0.0, -eta0], [xi0, eta0, 0.0]])
     np.testing.assert_allclose(B, first_order, rtol=0, atol=1e-3 * MAS)
     np.testing.assert_allclose(B @ B.T, np.eye(3), atol=1e-15)
     assert np.linalg.det(B) == pytest.approx(1.0, abs=1e-15)
