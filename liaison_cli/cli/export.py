@@ -24,6 +24,7 @@ from liaison_cli.cli.export_run import (
 from liaison_cli.cli.navdata import TIME_SYSTEMS, write_message
 from liaison_cli.cli.units import parse_duration_s
 from liaison_cli.results import check_output_file
+from liaison_cli.results.reading import open_file
 
 
 @app.command()
@@ -98,6 +99,8 @@ def export(
             f"expected one of {', '.join(TIME_SYSTEMS)}, got {time_system!r}",
             param_hint="--time-system",
         )
+    with console.reporting_errors():  # a missing results file is the first thing said
+        open_file(results).close()
     if oem is None and tdm is None and initial_estimate is None:
         raise typer.BadParameter(
             "nothing to write: give --oem FILE, --tdm FILE and/or --initial-estimate FILE"

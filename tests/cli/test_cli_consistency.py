@@ -18,7 +18,8 @@ PAPER = REPO / "scenarios" / "paper"
 runner = CliRunner()
 
 COMMANDS = (
-    "run", "sweep", "report", "observability", "validate", "linkbudget", "halo", "estimate"
+    "run", "sweep", "report", "observability", "validate", "linkbudget", "halo", "estimate",
+    "export", "propagate",
 )  # fmt: skip
 
 
@@ -36,7 +37,7 @@ def short(tmp_path: Path, *, hours: float = 3.0, runs: int = 2) -> Path:
 @pytest.mark.parametrize(
     ("command", "suffix"),
     [("run", ".yaml"), ("sweep", ".yaml"), ("observability", ".yaml"), ("validate", ".yaml"),
-     ("linkbudget", ".yaml"), ("report", ".h5")],
+     ("linkbudget", ".yaml"), ("report", ".h5"), ("export", ".h5"), ("propagate", ".yaml")],
 )  # fmt: skip
 def test_a_missing_file_is_one_error_line_in_every_command(tmp_path, command, suffix):
     """typer's `exists=True` printed a boxed usage error for some commands, the project's
