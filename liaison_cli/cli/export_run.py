@@ -26,7 +26,7 @@ from liaison_cli.cli.navdata import (
     sample_times,
     split_comment,
 )
-from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble, assemble_campaign
@@ -129,7 +129,7 @@ def finer_truth(export: RunExport, step_s: float) -> tuple[np.ndarray, np.ndarra
     dynamics = assemble(scenario).dynamics
     t_s = sample_times(float(stored_t[-1]), step_s)
     grid = np.union1d(t_s, stored_t)
-    states = propagate(dynamics, truth[:, 0], grid).states  # (n_sc, len(grid), 6)
+    states = propagate_fleet(dynamics, truth[:, 0], grid).states  # (n_sc, len(grid), 6)
     miss = np.abs(states[:, np.searchsorted(grid, stored_t), :3] - truth[:, :, :3]).max()
     if not miss <= _REPROPAGATION_TOLERANCE_M:
         raise ExportError(

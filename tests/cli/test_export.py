@@ -309,6 +309,44 @@ def test_propagate_writes_hdf5_and_an_oem_whose_first_state_is_the_initial_state
     _ndm(oem)
 
 
+def test_propagate_an_ephemeris_scenario_each_spacecraft_with_its_own_srp(tmp_path):
+    """Issue 12's acceptance: `liaison propagate scenarios/paper/ephemeris.yaml --oem` writes an
+    OEM that our reader and ccsds-ndm read back; its states are the GCRF propagation of each
+    spacecraft with its own SRP surface (dynamics/fleet.py), rotated by the frame bias."""
+    from liaison_cli.dynamics.fleet import propagate_fleet
+    from liaison_cli.dynamics.propagate import propagate
+    from liaison_cli.frames import icrf_to_eme2000
+    from liaison_cli.scenario import load_scenario
+    from liaison_cli.scenario.assemble import assemble
+
+    scenario = PAPER / "ephemeris.yaml"
+    out, oem = tmp_path / "eph.h5", tmp_path / "eph.oem"
+    result = runner.invoke(
+        app,
+        ["propagate", str(scenario), "--days", "0.25", "--step", "600s", "-o", str(out),
+         "--oem", str(oem)],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    stored = read_trajectories(out)
+    assert stored.frame == Frame.EARTH_CENTRED_INERTIAL.value
+    simulation = assemble(load_scenario(scenario))
+    initial = np.stack([sc.state_rot_nd for sc in simulation.spacecraft])
+    initial_si = simulation.dynamics.units.state_to_si(initial)
+    t_s = 600.0 * np.arange(37)
+    expected = propagate_fleet(simulation.dynamics, initial_si, t_s).states
+    np.testing.assert_allclose(stored.states_si, expected, rtol=0, atol=1e-6)
+    # LPF with LUMIO's surface (the row the one-model call took) is another trajectory
+    lumio_model = simulation.dynamics.for_spacecraft(0)
+    wrong = propagate(lumio_model, initial_si[1:], t_s).states[0]
+    assert np.abs(wrong[-1, :3] - expected[1, -1, :3]).max() > 1e-3
+    message = read_oem(oem)
+    for k, segment in enumerate(message.segments):
+        assert segment.ref_frame == "EME2000" and segment.center_name == "EARTH"
+        eme = np.stack([icrf_to_eme2000(x) for x in expected[k]])
+        assert_within_printed(segment.states_si, eme, _KM)
+    _ndm(oem)
+
+
 def test_propagate_oem_without_an_epoch_exits_2_and_writes_nothing(tmp_path):
     out, oem = tmp_path / "t.h5", tmp_path / "t.oem"
     result = runner.invoke(app, ["propagate", str(MINIMAL), "-o", str(out), "--oem", str(oem)])
