@@ -6,6 +6,7 @@ add `epoch_utc`, and writes nothing."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import warnings
 from pathlib import Path
@@ -367,9 +368,11 @@ def test_every_paper_scenario_carries_the_papers_epoch(name):
 
 
 def test_the_builtin_default_and_the_sweeps_bases_carry_the_papers_epoch():
-    from liaison_cli.scenario import load_default_scenario
+    from liaison_cli.scenario import load_default_scenario, load_scenario
 
     assert load_default_scenario().epoch.utc_iso() == "2024-04-18T21:00:00.000"
     for path in PAPER.glob("*.yaml"):
-        if "base:" in path.read_text():
-            assert "base: baseline.yaml" in path.read_text(), path
+        base = re.search(r"^base: (\S+)", path.read_text(), re.MULTILINE)
+        if base is not None:  # a sweep inherits its base's epoch
+            scenario = load_scenario(PAPER / base.group(1))
+            assert scenario.epoch.utc_iso() == "2024-04-18T21:00:00.000", path

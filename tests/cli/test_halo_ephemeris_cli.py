@@ -54,7 +54,10 @@ def test_quasi_halo_json_files_and_yaml(tmp_path):
     # the HDF5 trajectory starts there, hourly, and reaches day 10
     stored = read_trajectories(out)
     assert stored.frame == "earth_centred_inertial"
-    np.testing.assert_array_equal(stored.states_si[0, 0], summary["initial_state_gcrf_si"])
+    # to rounding: the propagation returns t = 0 through its canonical units and back (1 ulp)
+    np.testing.assert_allclose(
+        stored.states_si[0, 0], summary["initial_state_gcrf_si"], rtol=4.5e-16, atol=0
+    )
     assert stored.t_s[-1] == 10 * 86400.0 and np.all(np.diff(stored.t_s) <= 3600.0)
     # the OEM: EME2000 = frame bias of the GCRF states, to the printed precision
     message = read_oem(oem)
