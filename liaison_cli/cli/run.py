@@ -132,9 +132,9 @@ def run(
         figures: list[Path] = []
         if plots:
             with console.stage(f"drawing figures into {plots_dir}/"):
-                from liaison_cli.report.figures import save_figures, standard_figures  # 0.3 s
+                from liaison_cli.report.figures import save_figures  # 0.3 s
 
-                figures = save_figures(standard_figures(result), plots_dir)
+                figures = save_figures(_standard_figures(result, setup), plots_dir)
     if json_output:
         console.print_json(_json_summary(result) | _json_outputs(scenario.name, path, figures))
     else:
@@ -149,6 +149,25 @@ def run(
             "estimation/status); the statistics are over the others"
         )
         raise typer.Exit(code=console.EXIT_FAILED)
+
+
+def _standard_figures(result: CampaignResult, setup) -> dict:
+    """`liaison run`'s figures, in the frame of the truth's dynamics: the CRTBP's rotating
+    frame (the Moon at ``(1 - mu) l*``), or GCRF and the Earth-Moon rotating frame of the
+    ephemeris model's own Moon."""
+    from liaison_cli.frames import Frame
+    from liaison_cli.report.earth_moon_view import EarthMoonFrame
+    from liaison_cli.report.figures import standard_figures
+
+    system = setup.truth_dynamics
+    frame = system.frame
+    if frame is Frame.EM_ROTATING:
+        moon_x = (1.0 - system.mass_ratio) * system.units.length_m
+        return standard_figures(result, frame=frame, moon_x_m=moon_x)
+    earth_moon = None
+    if frame is Frame.EARTH_CENTRED_INERTIAL:
+        earth_moon = EarthMoonFrame.of_system(system, result.t_s)
+    return standard_figures(result, frame=frame, earth_moon=earth_moon)
 
 
 def _json_outputs(name: str, path: Path, figures: list[Path]) -> dict:

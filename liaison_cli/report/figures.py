@@ -6,7 +6,12 @@ axis, log scales where errors span decades, sized for a laptop screen (11 x 6 in
 1320 x 720 pixels). Paper figures are named after the labels of Turan, Speretta & Gill (2022).
 
 State layout (``CampaignResult.state_names``): six states per spacecraft, x, y, z (m) then vx,
-vy, vz (m/s), in the Earth-Moon rotating frame, then the estimated parameters (biases).
+vy, vz (m/s), in the dynamics' frame (the results file's ``truth/states`` attribute ``frame``:
+the Earth-Moon rotating frame of the CRTBP, GCRF for the ephemeris model), then the estimated
+parameters (biases). A figure of states takes that ``frame`` and names it in its labels; an
+inertial result's trajectories are also drawn in the instantaneous Earth-Moon rotating frame
+(:func:`plot_trajectories_rotating`, report/earth_moon_view.py: the ephemeris' Moon at each
+epoch, the only thing a figure computes beyond the file's arrays).
 
 Long arcs: every statistic is computed on all epochs, but a time series of more than
 ``MAX_PLOT_POINTS`` epochs is drawn at every j-th epoch (and the last), and the figure's title
@@ -25,6 +30,8 @@ from matplotlib.figure import Figure
 
 from liaison_cli.analysis.statistics import chi2_mean_bounds, consistency_summary, rms_over_runs
 from liaison_cli.campaign.result import STATUS_OK, CampaignResult
+from liaison_cli.frames import Frame
+from liaison_cli.report.earth_moon_view import EarthMoonFrame, frame_names
 
 _DAY_S = 86400.0
 #: Figure size, in, and resolution, dpi, of every figure: 1320 x 720 pixels.
@@ -79,12 +86,13 @@ def _finish_time_axis(ax, t_s: np.ndarray) -> None:
     ax.grid(True, which="both", alpha=0.3)
 
 
-def plot_rms_error_and_sigma(result: CampaignResult) -> Figure:
+def plot_rms_error_and_sigma(result: CampaignResult, *, frame: Frame = Frame.EM_ROTATING) -> Figure:
     """Return the Monte Carlo 3-D RMS error and RMS 1-sigma over time, per spacecraft.
 
     Position (m) and velocity (mm/s), log scale; paper Figure "100mMC" (and the RMS panels of
-    "3m1run"). The RMS is over the runs that did not fail, summed over x, y, z
-    (analysis/statistics.py).
+    "3m1run"). The RMS is over the runs that did not fail, summed over x, y, z of ``frame``
+    (the states' frame, named in the title: a velocity error differs between a rotating and an
+    inertial frame) (analysis/statistics.py).
     """
     fig = _figure()
     axes = fig.subplots(2, len(result.spacecraft), sharex=True, squeeze=False)
@@ -104,8 +112,8 @@ def plot_rms_error_and_sigma(result: CampaignResult) -> Figure:
             if row == 0 and s == 0:
                 ax.legend()
     fig.suptitle(
-        f"{result.scenario_name}: {result.n_runs}-run Monte Carlo, 3-D RMS over runs"
-        + _stride_note(len(result.t_s), stride)
+        f"{result.scenario_name}: {result.n_runs}-run Monte Carlo, 3-D RMS over runs; "
+        f"components: {frame_names(frame)[1]}" + _stride_note(len(result.t_s), stride)
     )
     return fig
 
@@ -130,42 +138,123 @@ def _rms_series(
     )
 
 
-def plot_trajectories(result: CampaignResult, *, moon_x_m: float | None = None) -> Figure:
-    """Return the reference trajectories in the rotating frame: x-y, x-z and y-z projections.
+def plot_trajectories(
+    result: CampaignResult,
+    *,
+    moon_x_m: float | None = None,
+    frame: Frame = Frame.EM_ROTATING,
+    moon_states_m: np.ndarray | None = None,
+) -> Figure:
+    """Return the reference trajectories in the states' frame: x-y, x-z and y-z projections.
 
-    Paper Figure "Traj1" (there in nondimensional units; here in 1000 km, barycentric).
+    Paper Figure "Traj1" (there in the rotating frame, nondimensional units; here in 1000 km).
 
     Parameters
     ----------
     result : CampaignResult
     moon_x_m : float, optional
-        The Moon's x in the rotating frame, m (``(1 - mu) l*``), marked when given.
+        The Moon's x in the rotating frame, m (``(1 - mu) l*``), marked when given (a rotating
+        ``frame``).
+    frame : Frame
+        Frame of ``result.truth_states`` (the results file's ``truth/states`` ``frame``):
+        ``EM_ROTATING`` (CRTBP, barycentric) or ``EARTH_CENTRED_INERTIAL`` (ephemeris, GCRF).
+    moon_states_m : np.ndarray, optional
+        ``(T, 3+)`` the Moon's geocentric positions at ``result.t_s`` (an inertial ``frame``):
+        its track over the arc is drawn, with a dot at ``t = 0``.
     """
-    fig = _figure()
-    panels = fig.subplots(1, 3)
-    scale = 1e-6  # m -> 1000 km
     n_epochs = result.truth_states.shape[1]
     stride = plot_stride(n_epochs)
     idx = _drawn(n_epochs, stride)
-    for s, name in enumerate(result.spacecraft):
-        r = result.truth_states[s, idx, :3] * scale
-        for ax, (a, b) in zip(panels, ((0, 1), (0, 2), (1, 2)), strict=True):
+    bodies: list[tuple[str, np.ndarray]] = []
+    short, long = frame_names(frame)
+    if Frame(frame) is Frame.EM_ROTATING:
+        if moon_x_m is not None:
+            bodies.append(("Moon", np.array([[moon_x_m, 0.0, 0.0]])))
+        where = f", {long}; dots: initial states"
+    else:
+        if moon_states_m is not None:
+            bodies.append(("Moon", np.asarray(moon_states_m)[idx, :3]))
+        where = f" in {long}\norigin the Earth; dots: initial states" + (
+            "; grey: the Moon's track, its dot at t = 0" if moon_states_m is not None else ""
+        )
+    days = float(result.t_s[-1]) / _DAY_S
+    return _projections(
+        result.truth_states[:, idx, :3],
+        result.spacecraft,
+        bodies,
+        axis_prefix="" if Frame(frame) is Frame.EM_ROTATING else f"{short} ",
+        title=f"Reference trajectories over {days:g} days{where}" + _stride_note(n_epochs, stride),
+    )
+
+
+def plot_trajectories_rotating(result: CampaignResult, earth_moon: EarthMoonFrame) -> Figure:
+    """Return an inertial (GCRF) result's reference trajectories in the instantaneous
+    Earth-Moon rotating frame of the ephemeris' Moon (report/earth_moon_view.py): x-y, x-z and
+    y-z projections, barycentric, in units of the Earth-Moon distance times ``l*`` (1000 km),
+    the Moon marked at ``(1 - mu) l*``.
+
+    Parameters
+    ----------
+    result : CampaignResult
+        Its ``truth_states`` geocentric inertial, at ``earth_moon.t_s``.
+    earth_moon : EarthMoonFrame
+    """
+    n_epochs = result.truth_states.shape[1]
+    if len(earth_moon.t_s) != n_epochs:
+        raise ValueError(
+            f"the Earth-Moon frame is at {len(earth_moon.t_s)} epochs, the trajectories at "
+            f"{n_epochs}"
+        )
+    stride = plot_stride(n_epochs)
+    idx = _drawn(n_epochs, stride)
+    rotating = earth_moon.rotating_states_m(result.truth_states)
+    days = float(result.t_s[-1]) / _DAY_S
+    return _projections(
+        rotating[:, idx, :3],
+        result.spacecraft,
+        [("Moon", earth_moon.moon_rotating_m[None, :])],
+        axis_prefix="rotating ",
+        title=(
+            f"Reference trajectories over {days:g} days in the Earth-Moon rotating frame "
+            f"(instantaneous, {earth_moon.ephemeris} Moon; barycentric)\nx Earth->Moon, z the "
+            "Moon's orbital angular momentum; lengths: Earth-Moon distances x l* "
+            f"({earth_moon.length_unit_m / 1e3:,.0f} km); dots: initial states"
+            + _stride_note(n_epochs, stride)
+        ),
+    )
+
+
+def _projections(
+    positions_m: np.ndarray,
+    names: tuple[str, ...],
+    bodies: list[tuple[str, np.ndarray]],
+    *,
+    axis_prefix: str,
+    title: str,
+) -> Figure:
+    """The x-y, x-z and y-z projections of ``(n_sc, n, 3)`` positions (m, drawn in 1000 km),
+    a dot at each first; ``bodies``: ``(label, (1, 3) place or (n, 3) track)`` in grey."""
+    fig = _figure()
+    panels = fig.subplots(1, 3)
+    scale = 1e-6  # m -> 1000 km
+    pairs = ((0, 1), (0, 2), (1, 2))
+    for s, name in enumerate(names):
+        r = np.asarray(positions_m[s]) * scale
+        for ax, (a, b) in zip(panels, pairs, strict=True):
             (line,) = ax.plot(r[:, a], r[:, b], label=name, lw=1.2)
             ax.plot(r[0, a], r[0, b], "o", color=line.get_color(), ms=5)
-    for ax, (a, b) in zip(panels, ((0, 1), (0, 2), (1, 2)), strict=True):
-        if moon_x_m is not None:
-            moon = np.array([moon_x_m, 0.0, 0.0]) * scale
-            ax.plot(moon[a], moon[b], "o", color="0.45", ms=8, label="Moon")
-        ax.set_xlabel(f"{_AXES[a]} [1000 km]")
-        ax.set_ylabel(f"{_AXES[b]} [1000 km]")
+    for ax, (a, b) in zip(panels, pairs, strict=True):
+        for label, where in bodies:
+            p = np.asarray(where) * scale
+            if len(p) > 1:
+                ax.plot(p[:, a], p[:, b], "-", color="0.6", lw=0.8)
+            ax.plot(p[0, a], p[0, b], "o", color="0.45", ms=8, label=label)
+        ax.set_xlabel(f"{axis_prefix}{_AXES[a]} [1000 km]")
+        ax.set_ylabel(f"{axis_prefix}{_AXES[b]} [1000 km]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
     panels[0].legend(loc="best")
-    days = float(result.t_s[-1]) / _DAY_S
-    fig.suptitle(
-        f"Reference trajectories over {days:g} days, Earth-Moon rotating frame (barycentric); "
-        "dots: initial states" + _stride_note(n_epochs, stride)
-    )
+    fig.suptitle(title)
     return fig
 
 
@@ -176,7 +265,11 @@ def first_ok_run(result: CampaignResult) -> int:
 
 
 def plot_estimation_error(
-    result: CampaignResult, spacecraft: str, *, run: int | None = None
+    result: CampaignResult,
+    spacecraft: str,
+    *,
+    run: int | None = None,
+    frame: Frame = Frame.EM_ROTATING,
 ) -> Figure:
     """Return one run's estimation error against its 3-sigma envelope, per state of a spacecraft.
 
@@ -193,8 +286,12 @@ def plot_estimation_error(
         One of ``result.spacecraft``.
     run : int, optional
         The run shown (default: the first run that did not fail).
+    frame : Frame
+        Frame of the states' components (the results file's ``truth/states`` ``frame``),
+        named on the axes and in the title.
     """
     s = result.spacecraft.index(spacecraft)
+    short, long = frame_names(frame)
     run = first_ok_run(result) if run is None else run
     fig = _figure()
     axes = fig.subplots(3, 2, sharex=True)
@@ -214,7 +311,7 @@ def plot_estimation_error(
                 ax.set_ylim(
                     bottom=max(float(np.nanmin(sig3[:, row])) / 30.0, float(np.nanmin(positive)))
                 )
-            ax.set_ylabel(f"{_AXES[row]} [{unit}]")
+            ax.set_ylabel(f"{short} {_AXES[row]} [{unit}]")
             _finish_time_axis(ax, result.t_s)
             if row == 0:
                 ax.set_title(f"{spacecraft} {label}")
@@ -223,7 +320,7 @@ def plot_estimation_error(
     axes[0, 0].legend(loc="upper right")
     fig.suptitle(
         f"{result.scenario_name}: run {run}, estimation error magnitude and 3σ envelope, "
-        f"{spacecraft} (rotating frame)" + _stride_note(len(result.t_s), stride)
+        f"{spacecraft}; components: {long}" + _stride_note(len(result.t_s), stride)
     )
     return fig
 
@@ -514,12 +611,27 @@ def plot_observation_effectiveness(
     return fig
 
 
-def standard_figures(result: CampaignResult) -> dict[str, Figure]:
-    """Return the figures `liaison run` writes, by file stem."""
-    return {
-        "rms_error_sigma": plot_rms_error_and_sigma(result),
-        "trajectories": plot_trajectories(result),
+def standard_figures(
+    result: CampaignResult,
+    *,
+    frame: Frame = Frame.EM_ROTATING,
+    earth_moon: EarthMoonFrame | None = None,
+    moon_x_m: float | None = None,
+) -> dict[str, Figure]:
+    """Return the figures `liaison run` writes, by file stem: the RMS error, the trajectories
+    in the states' ``frame`` and, for an inertial result with its ``earth_moon`` frame, the
+    trajectories in the Earth-Moon rotating frame (``trajectories_rotating``)."""
+    inertial = Frame(frame) is not Frame.EM_ROTATING
+    moon = earth_moon.moon_m if inertial and earth_moon is not None else None
+    figures = {
+        "rms_error_sigma": plot_rms_error_and_sigma(result, frame=frame),
+        "trajectories": plot_trajectories(
+            result, moon_x_m=moon_x_m, frame=frame, moon_states_m=moon
+        ),
     }
+    if moon is not None:
+        figures["trajectories_rotating"] = plot_trajectories_rotating(result, earth_moon)
+    return figures
 
 
 def save_figures(figures: dict[str, Figure], directory: Path, *, dpi: int = DPI) -> list[Path]:
@@ -549,6 +661,7 @@ __all__ = [
     "plot_rms_error_and_sigma",
     "plot_stride",
     "plot_trajectories",
+    "plot_trajectories_rotating",
     "save_figures",
     "standard_figures",
 ]

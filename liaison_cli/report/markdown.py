@@ -3,7 +3,10 @@ summary tables, drawn only from the file (a ``liaison run`` file or a ``liaison 
 
 A figure whose data the file lacks is skipped, and the report says so and how to get it.
 Figures are named after the paper's (Turan, Speretta & Gill 2022) where one matches: "Traj1",
-"3m1run", "0_9mms1run", "100mMC", "biasest", "biascases", "obseff".
+"3m1run", "0_9mms1run", "100mMC", "biasest", "biascases", "obseff". Every figure of states
+names their frame (``truth/states`` attribute ``frame``); an ephemeris result (GCRF) has its
+trajectories drawn in GCRF and again in the instantaneous Earth-Moon rotating frame of its
+ephemeris' Moon (``trajectories_rotating.png``, report/earth_moon_view.py).
 """
 
 from __future__ import annotations
@@ -18,7 +21,10 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from liaison_cli.campaign.result import CampaignResult
+from liaison_cli.errors import EphemerisError
+from liaison_cli.frames import Frame
 from liaison_cli.report import figures
+from liaison_cli.report.earth_moon_view import EarthMoonFrame, frame_names
 from liaison_cli.report.estimate_report import write_estimate_report
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
 from liaison_cli.results.estimate_file import is_estimate_file
@@ -177,7 +183,7 @@ def _sweep_report(w: _Writer, path: Path) -> None:
     )
     shared_truth = bool(stored) and _same_truth(results)
     if shared_truth:  # the axes did not change the trajectories: draw them once
-        _trajectories_figure(w, next(iter(stored.values())), shared=True)
+        _trajectories_figure(w, next(iter(stored.values())), path, shared=True)
     for name, s in stored.items():
         w.lines += [f"## Case {name}", "", *_summary_tables(s.result, level="###")]
         _case_figures(
@@ -205,24 +211,26 @@ def _case_figures(
     case: str = "",
 ) -> None:
     result = stored.result
+    frame = stored.state_reference.frame
     w.directory = w.root / prefix
     w.level = "####" if prefix else "###"
     w.case = f", case {case}" if case else ""
     w.lines += [f"{w.level[:-1]} Figures", ""]
     if trajectories:
-        _trajectories_figure(w, stored)
+        _trajectories_figure(w, stored, path)
     label = _one_run_label(result)
     run = figures.first_ok_run(result)
     for name in result.spacecraft:
         w.figure(
             f"estimation_error_{_slug(name)}",
-            figures.plot_estimation_error(result, name, run=run),
+            figures.plot_estimation_error(result, name, run=run, frame=frame),
             f"Estimation error of run {run}, {name}{label}",
-            "Magnitude of the error of each state against the filter's 3σ (log scale).",
+            "Magnitude of the error of each state against the filter's 3σ (log scale), "
+            f"components in the {frame_names(frame)[1]}.",
         )
     w.figure(
         "rms_error_sigma",
-        figures.plot_rms_error_and_sigma(result),
+        figures.plot_rms_error_and_sigma(result, frame=frame),
         "Monte Carlo RMS error and RMS 1σ (paper Figure 100mMC)",
         f"3-D RMS over the {result.n_runs} runs at each epoch.",
     )
@@ -263,17 +271,63 @@ def _case_figures(
     w.case = ""
 
 
-def _trajectories_figure(w: _Writer, stored: StoredCampaign, *, shared: bool = False) -> None:
+def _trajectories_figure(
+    w: _Writer, stored: StoredCampaign, path: Path, *, shared: bool = False
+) -> None:
+    """The trajectories in the states' frame; an inertial result's also in the Earth-Moon
+    rotating frame of its ephemeris' Moon (skipped, with the reason, when that ephemeris
+    cannot be loaded)."""
     system = stored.resolved_parameters.get("system", {})
-    moon_x = None
-    if "mass_ratio" in system and "length_unit_m" in system:
-        moon_x = (1.0 - system["mass_ratio"]) * system["length_unit_m"]
+    frame = stored.state_reference.frame
+    same = " (the same in every case)." if shared else "."
+    if frame is Frame.EM_ROTATING:
+        moon_x = None
+        if "mass_ratio" in system and "length_unit_m" in system:
+            moon_x = (1.0 - system["mass_ratio"]) * system["length_unit_m"]
+        w.figure(
+            "trajectories",
+            figures.plot_trajectories(stored.result, moon_x_m=moon_x),
+            "Trajectories (paper Figure Traj1)",
+            "Reference trajectories of the spacecraft in the Earth-Moon rotating frame" + same,
+        )
+        return
+    earth_moon, reason = None, ""
+    if frame is Frame.EARTH_CENTRED_INERTIAL:
+        try:
+            earth_moon = EarthMoonFrame.from_resolved(
+                stored.resolved_parameters, stored.result.t_s, near=path
+            )
+        except EphemerisError as exc:
+            reason = f"the ephemeris of the Earth-Moon frame cannot be loaded: {exc}"
+        except KeyError as exc:
+            reason = f"the resolved parameters lack {exc} of the ephemeris model (system/)"
+    else:
+        reason = f"no Earth-Moon mapping of states in the {frame.value} frame"
+    long = frame_names(frame)[1]
     w.figure(
         "trajectories",
-        figures.plot_trajectories(stored.result, moon_x_m=moon_x),
-        "Trajectories (paper Figure Traj1)",
-        "Reference trajectories of the spacecraft in the Earth-Moon rotating frame"
-        + (" (the same in every case)." if shared else "."),
+        figures.plot_trajectories(
+            stored.result,
+            frame=frame,
+            moon_states_m=None if earth_moon is None else earth_moon.moon_m,
+        ),
+        f"Trajectories in {frame_names(frame)[0]}",
+        f"Reference trajectories of the spacecraft in the {long}"
+        + (", the Moon's track in grey" if earth_moon is not None else "")
+        + same,
+    )
+    name = "Trajectories in the Earth-Moon rotating frame (paper Figure Traj1)"
+    if earth_moon is None:
+        w.skip(name, reason)
+        return
+    w.figure(
+        "trajectories_rotating",
+        figures.plot_trajectories_rotating(stored.result, earth_moon),
+        name,
+        f"The same trajectories in the instantaneous Earth-Moon rotating frame of the "
+        f"{earth_moon.ephemeris} Moon at each stored epoch (x Earth->Moon, z along the Moon's "
+        "orbital angular momentum, barycentric; lengths in Earth-Moon distances times l*): "
+        "frames.geocentric_to_synodic, the mapping of the OEM export" + same,
     )
 
 
