@@ -91,15 +91,16 @@ def test_errors_spanning_decades_are_on_log_axes(estimated):
 def test_one_run_figure_has_a_panel_per_state(estimated):
     fig = figures.plot_estimation_error(estimated, "LPF", run=1)
     assert len(fig.axes) == 6
-    assert [ax.get_ylabel() for ax in fig.axes] == [
-        "x [m]",
-        "x [mm/s]",
-        "y [m]",
-        "y [mm/s]",
-        "z [m]",
-        "z [mm/s]",
+    assert [ax.get_ylabel() for ax in fig.axes] == [  # a CRTBP result: rotating components
+        "rotating x [m]",
+        "rotating x [mm/s]",
+        "rotating y [m]",
+        "rotating y [mm/s]",
+        "rotating z [m]",
+        "rotating z [mm/s]",
     ]
     assert "run 1" in fig.get_suptitle()
+    assert "components: Earth-Moon rotating frame" in fig.get_suptitle()
 
 
 def test_bias_figure_needs_an_estimated_bias(estimated):
