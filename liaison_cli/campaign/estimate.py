@@ -11,8 +11,9 @@ scenario's initial states or given (scenario/tracking_reader.py reads TDM and OP
 :data:`DEFAULT_EDIT_SIGMA` when it gives none. docs/design/estimation-import.md.
 
 Times are TDB seconds past the scenario epoch (``CampaignSetup.epoch``); states SI in the
-dynamics' frame (the CRTBP's rotating frame); CCSDS files are EME2000, mapped with
-``dynamics.ephemeris.eme2000_to_crtbp`` / ``crtbp_to_eme2000`` at the scenario epoch.
+dynamics' frame (the CRTBP's rotating frame, or the ephemeris model's GCRF); CCSDS files are
+EME2000, mapped by :func:`state_frame` (dynamics/state_frame.py: ``eme2000_to_crtbp`` /
+``crtbp_to_eme2000`` at the scenario epoch, or the IERS frame bias).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 from liaison_cli.campaign.inputs import prepare_shared, truth_states
 from liaison_cli.campaign.monte_carlo import filter_model, filter_problem
 from liaison_cli.campaign.setup import CampaignSetup
+from liaison_cli.dynamics.state_frame import StateFrame
 from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
 from liaison_cli.estimation.parameters import ParameterRole, parameter_partials
@@ -66,10 +68,11 @@ class EstimateResult:
     states (6 per spacecraft, then the estimated parameters).
 
     ``estimates``, ``sigmas`` ``(K+1, n)`` after each epoch's updates (SI, in the dynamics'
-    frame: the CRTBP's rotating frame); ``errors`` the same minus the truth, None without
-    one; ``prefit`` the innovations, ``postfit`` the measurement minus its model at the
-    epoch's updated estimate, ``nis`` the prefit's normalised squares, ``edited`` the
-    measurements residual editing rejected (``(K, m)``, NaN/False where none).
+    frame: the CRTBP's rotating frame or the ephemeris model's GCRF); ``errors`` the same
+    minus the truth, None without one; ``prefit`` the innovations, ``postfit`` the
+    measurement minus its model at the epoch's updated estimate, ``nis`` the prefit's
+    normalised squares, ``edited`` the measurements residual editing rejected (``(K, m)``,
+    NaN/False where none).
     """
 
     spacecraft: tuple[str, ...]
@@ -151,32 +154,19 @@ def _rms(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(v**2))) if v.size else float("nan")
 
 
-def crtbp_maps(setup: CampaignSetup):
-    """(to_si, from_eme2000) of the CRTBP at the scenario epoch, or an InputError."""
-    system = setup.filter_dynamics
-    if system.frame is not Frame.EM_ROTATING or setup.epoch is None:
-        raise InputError(
-            f"scenario '{setup.name}': OPM/OEM states are mapped to the CRTBP's rotating frame "
-            f"at the scenario epoch: expected a crtbp dynamics with 'epoch_utc', got "
-            f"{system.frame.value} dynamics{'' if setup.epoch else ' and no epoch'}"
-        )
-    from liaison_cli.dynamics.ephemeris import crtbp_to_eme2000, eme2000_to_crtbp
+def state_frame(setup: CampaignSetup) -> StateFrame:
+    """The mapping between the filter's frame and EME2000 (the frame of OPMs and OEMs) at the
+    scenario epoch: ``crtbp_to_eme2000`` for the CRTBP, the frame bias for the ephemeris
+    model (dynamics/state_frame.py, the one mapping of `liaison export` too).
 
-    units = system.units
-    scale = np.array([units.length_m] * 3 + [units.length_m / units.time_s] * 3)
-    kw = {
-        "epoch_tdb_jd": setup.epoch.tdb_jd,
-        "mass_ratio": system.mass_ratio,
-        "time_unit_s": units.time_s,
-    }
-
-    def from_eme2000(states_m: np.ndarray, t_s: np.ndarray) -> np.ndarray:
-        return eme2000_to_crtbp(states_m, t_s, **kw) * scale
-
-    def to_eme2000(states_si: np.ndarray, t_s: np.ndarray) -> np.ndarray:
-        return crtbp_to_eme2000(states_si / scale, t_s, **kw)
-
-    return from_eme2000, to_eme2000
+    Raises
+    ------
+    FrameMappingError
+        An InputError: without a calendar epoch (a CRTBP scenario without ``epoch_utc``).
+    """
+    return StateFrame.of_dynamics(
+        setup.filter_dynamics, setup.epoch, where=f"scenario '{setup.name}'"
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,18 +300,18 @@ def _modelled(setup: CampaignSetup, shared, estimates: np.ndarray, t_meas: np.nd
 
 def estimated_trajectory_eme2000(setup: CampaignSetup, result: EstimateResult) -> np.ndarray:
     """``(n_sc, K+1, 6)`` the estimated states in EME2000 about the Earth (m, m/s), by
-    ``crtbp_to_eme2000`` at each epoch."""
-    _, to_eme2000 = crtbp_maps(setup)
+    :func:`state_frame` at each epoch."""
+    frame = state_frame(setup)
     n_sc = len(setup.spacecraft)
     states = result.estimates[:, : 6 * n_sc].reshape(-1, n_sc, 6)
-    return np.stack([to_eme2000(states[:, s], result.t_s) for s in range(n_sc)])
+    return np.stack([frame.to_eme2000(states[:, s], result.t_s) for s in range(n_sc)])
 
 
 __all__ = [
     "DEFAULT_EDIT_SIGMA",
     "EstimateResult",
     "TrackingData",
-    "crtbp_maps",
     "estimate",
     "estimated_trajectory_eme2000",
+    "state_frame",
 ]

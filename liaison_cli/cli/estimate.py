@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime
 import math
 from pathlib import Path
 from typing import Annotated
@@ -196,40 +195,20 @@ def _print_tables(result, summary) -> None:
 
 
 def _oem_text(setup, result, states_eme2000) -> str:
-    from liaison_cli.ccsds import Epochs, Header, write_oem
-    from liaison_cli.ccsds.export import oem_from_states
-    from liaison_cli.dynamics.ephemeris import CRTBP_TO_EME2000_METHOD
+    """The estimated trajectory as OEM text (TDB, every filter epoch up to a divergence), the
+    mapping's words (CRTBP or frame bias) in its COMMENT lines."""
+    from liaison_cli.campaign.estimate import state_frame
+    from liaison_cli.cli.navdata import trajectory_oem
 
     keep = result.t_s if result.ok else result.t_s[: result.fail_epoch]
-    n = keep.size
-    header = Header(
-        creation_date=Epochs.from_datetime(datetime.datetime.now(datetime.UTC)),
-        originator="LIAISON",
-        comments=(f"liaison {__version__} estimate of scenario '{setup.name}'",),
+    return trajectory_oem(
+        state_frame(setup),
+        keep,
+        setup.spacecraft,
+        states_eme2000[:, : keep.size],
+        time_system="TDB",
+        comments=(f"liaison estimate of scenario '{setup.name}'", "filter estimate"),
     )
-    oem = oem_from_states(
-        header=header,
-        epoch=Epochs.parse_one(setup.epoch.tdb_iso(decimals=9), "TDB"),
-        t_s=keep,
-        names=setup.spacecraft,
-        states_si=states_eme2000[:, :n],
-        center_name="EARTH",
-        ref_frame="EME2000",
-        comments=("filter estimate (liaison estimate)", *_method_lines(CRTBP_TO_EME2000_METHOD)),
-        decimals=9,
-    )
-    return write_oem(oem)
-
-
-def _method_lines(method: str) -> tuple[str, ...]:
-    words, lines, line = method.split(), [], ""
-    for word in words:
-        if len(line) + len(word) + 1 > 70:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}".strip()
-    return (*lines, line) if line else tuple(lines)
 
 
 def _write_text(path: Path, text: str) -> None:

@@ -26,7 +26,7 @@ from liaison_cli.cli.navdata import (
     sample_times,
     split_comment,
 )
-from liaison_cli.dynamics.propagate import propagate
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.results.campaign_file import StoredCampaign, read_campaign
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble, assemble_campaign
@@ -74,8 +74,10 @@ def read_run(path: Path, run: int) -> RunExport:
     ResultsFileError
         When the file is not a readable liaison results file.
     ExportError
-        Without a calendar epoch (the message says to add ``epoch_utc``), for a run that does
-        not exist, or states in a frame with no EME2000 mapping.
+        For a run that does not exist.
+    FrameMappingError
+        Without a calendar epoch (the message says to add ``epoch_utc``), or states in a
+        frame with no EME2000 mapping.
     """
     stored = read_campaign(path)
     n_runs = stored.result.n_runs
@@ -129,7 +131,7 @@ def finer_truth(export: RunExport, step_s: float) -> tuple[np.ndarray, np.ndarra
     dynamics = assemble(scenario).dynamics
     t_s = sample_times(float(stored_t[-1]), step_s)
     grid = np.union1d(t_s, stored_t)
-    states = propagate(dynamics, truth[:, 0], grid).states  # (n_sc, len(grid), 6)
+    states = propagate_fleet(dynamics, truth[:, 0], grid).states  # (n_sc, len(grid), 6)
     miss = np.abs(states[:, np.searchsorted(grid, stored_t), :3] - truth[:, :, :3]).max()
     if not miss <= _REPROPAGATION_TOLERANCE_M:
         raise ExportError(

@@ -1,5 +1,5 @@
-"""States of a campaign or a propagation as CCSDS messages: epochs, the mapping to EME2000 and
-the covariance's rotation, shared by `liaison export`, `liaison propagate` and `liaison halo`.
+"""States of a campaign or a propagation as CCSDS messages: epochs, message text and the
+interpolation check, shared by `liaison export`, `liaison propagate` and `liaison halo`.
 
 The CCSDS room (liaison_cli/ccsds/) is pure text and may not import the dynamics, so the
 numeric glue between a results file (or a propagation) and its messages lives here, beside
@@ -8,20 +8,14 @@ the commands that use it.  docs/design/ccsds.md, "Export".
 - Epochs: every message epoch is made by ERFA from the two-part TDB Julian date of the
   scenario epoch plus the sample's seconds (TDB), so a UTC message has the right UTC label
   of each sample (TDB - UTC is not constant: leap seconds and the 1.7 ms periodic TDB - TT).
-- States: a CRTBP rotating state (m, m/s in the results file, SI) is scaled to CRTBP units
-  and mapped at its own epoch by ``dynamics.ephemeris.crtbp_to_eme2000`` (the one mapping,
-  docs/design/frames.md, last section); an Earth-centred inertial state of the ephemeris
-  model (ICRF axes: GCRF) only gets the IERS frame bias (``frames.icrf_to_eme2000``).
-- Covariances: ``P_eme = J P J^T`` with ``J`` the full 6x6 Jacobian of that mapping at each
-  epoch, by central differences of the mapping itself.  The mapping is affine in the state
-  at a fixed epoch (r = d C (rho + mu e_x), v = (d'/d) r + omega x r + (d/T) C rho'), so the
-  differences are exact up to rounding whatever the step; the test checks
-  ``J (x1 - x2) = f(x1) - f(x2)`` for random states (tests/cli/test_export.py).
+- States and covariances: :class:`~liaison_cli.dynamics.state_frame.StateFrame`, the one
+  mapping between the dynamics' frame and EME2000 (CRTBP: ``crtbp_to_eme2000`` at each
+  sample's epoch; ephemeris model: the IERS frame bias), which `liaison estimate` and OEM
+  truths use too; re-exported here for the commands.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _datetime
 import warnings
 from collections.abc import Sequence
@@ -30,14 +24,13 @@ from pathlib import Path
 import erfa
 import numpy as np
 
-from liaison_cli import __version__, frames
+from liaison_cli import __version__
 from liaison_cli.ccsds import write_oem
 from liaison_cli.ccsds.epochs import Epochs
 from liaison_cli.ccsds.export import oem_from_states
 from liaison_cli.ccsds.kvn import Header
-from liaison_cli.dynamics.ephemeris import CRTBP_TO_EME2000_METHOD, crtbp_to_eme2000
+from liaison_cli.dynamics.state_frame import FrameMappingError, StateFrame
 from liaison_cli.errors import InputError
-from liaison_cli.frames import Frame
 from liaison_cli.results.atomic import atomic_output
 from liaison_cli.time import Epoch
 
@@ -47,140 +40,11 @@ EPOCH_DECIMALS = 9
 ORIGINATOR = "LIAISON"
 #: Time systems an export may be written in.
 TIME_SYSTEMS = ("TDB", "UTC")
-#: Step of the central differences of the (affine) mapping, CRTBP units (exact: see module).
-_JACOBIAN_STEP_ND = 1e-3
-#: What the ephemeris model's states are, said in the OEM.
-FRAME_BIAS_METHOD = (
-    "ephemeris-model states (Earth-centred, ICRF axes: GCRF) rotated to EME2000 by the IERS "
-    "2003 frame bias (ERFA bp00)"
-)
 
 
 class ExportError(InputError):
-    """A results file or scenario that cannot be exported (no epoch, an unsupported frame)."""
-
-
-@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
-class StateFrame:
-    """How the states of a file or a propagation map to EME2000.
-
-    Attributes
-    ----------
-    frame : Frame
-        Frame of the stored states: ``EM_ROTATING`` (CRTBP, SI: m, m/s, barycentric) or
-        ``EARTH_CENTRED_INERTIAL`` (ephemeris model, ICRF axes).
-    epoch : Epoch
-        ``t = 0``.
-    mass_ratio, length_unit_m, time_unit_s : float | None
-        The CRTBP's, for a rotating frame.
-    ephemeris : str
-        Ephemeris of the Earth-Moon frame (the Moon's state at each epoch).
-    """
-
-    frame: Frame
-    epoch: Epoch
-    mass_ratio: float | None = None
-    length_unit_m: float | None = None
-    time_unit_s: float | None = None
-    ephemeris: str = "de405"
-
-    @classmethod
-    def of(
-        cls,
-        frame: Frame,
-        epoch: Epoch | None,
-        system: dict,
-        *,
-        where: str,
-        ephemeris: str = "de405",
-    ) -> StateFrame:
-        """Return the mapping of states in ``frame`` at ``epoch`` (``system``: the resolved
-        parameters' ``system`` record); ``where`` names the file in errors.
-
-        Raises
-        ------
-        ExportError
-            Without an epoch (the rotating frame has no orientation in space without a date),
-            or for a frame with no EME2000 mapping.
-        """
-        if epoch is None:
-            raise ExportError(
-                f"{where}: the scenario has no epoch, so its CRTBP rotating frame has no "
-                "orientation in space and cannot be written in EME2000; add "
-                "'epoch_utc: 2024-04-18T21:00:00' (the paper's epoch, or your own) at the top "
-                "level of the scenario and run it again"
-            )
-        if frame is Frame.EM_ROTATING:
-            return cls(
-                frame=frame,
-                epoch=epoch,
-                mass_ratio=float(system["mass_ratio"]),
-                length_unit_m=float(system["length_unit_m"]),
-                time_unit_s=float(system["time_unit_s"]),
-                ephemeris=ephemeris,
-            )
-        if frame is Frame.EARTH_CENTRED_INERTIAL:
-            return cls(frame=frame, epoch=epoch, ephemeris=ephemeris)
-        raise ExportError(
-            f"{where}: states in the {frame.value} frame have no EME2000 mapping; expected "
-            "em_rotating (CRTBP) or earth_centred_inertial (ephemeris model)"
-        )
-
-    @property
-    def method(self) -> str:
-        """The words of the mapping, for the OEM's COMMENT lines."""
-        if self.frame is Frame.EARTH_CENTRED_INERTIAL:
-            return FRAME_BIAS_METHOD
-        return CRTBP_TO_EME2000_METHOD.format(
-            ephemeris=self.ephemeris.upper(), time_unit_s=self.time_unit_s
-        )
-
-    def _scale(self) -> np.ndarray:
-        L, T = self.length_unit_m, self.time_unit_s
-        return np.array([L, L, L, L / T, L / T, L / T])
-
-    def to_eme2000(self, states_si: np.ndarray, t_s: np.ndarray) -> np.ndarray:
-        """Return ``(n, 6)`` geocentric EME2000 states (m, m/s) of ``(n, 6)`` states in this
-        frame (SI) at ``t_s`` ``(n,)`` s past the epoch (TDB)."""
-        states_si = np.asarray(states_si, dtype=float)
-        if self.frame is Frame.EARTH_CENTRED_INERTIAL:
-            return frames.icrf_to_eme2000(states_si)
-        return crtbp_to_eme2000(
-            states_si / self._scale(),
-            np.asarray(t_s, dtype=float),
-            epoch_tdb_jd=self.epoch.tdb_jd,
-            mass_ratio=self.mass_ratio,
-            time_unit_s=self.time_unit_s,
-            ephemeris=self.ephemeris,
-        )
-
-    def jacobian(self, states_si: np.ndarray, t_s: np.ndarray) -> np.ndarray:
-        """Return ``(n, 6, 6)`` d(EME2000 state, SI) / d(state in this frame, SI) at each of
-        the ``(n, 6)`` states and ``(n,)`` epochs: central differences of :meth:`to_eme2000`
-        (exact for this affine map, module docstring)."""
-        states_si = np.atleast_2d(np.asarray(states_si, dtype=float))
-        t_s = np.atleast_1d(np.asarray(t_s, dtype=float))
-        n = states_si.shape[0]
-        if self.frame is Frame.EARTH_CENTRED_INERTIAL:
-            step = np.array([1e3] * 3 + [1.0] * 3)  # m, m/s: a linear map, any step
-        else:
-            step = _JACOBIAN_STEP_ND * self._scale()
-        offsets = np.eye(6) * step  # (6, 6): row i perturbs component i
-        plus = states_si[:, None, :] + offsets  # (n, 6, 6)
-        minus = states_si[:, None, :] - offsets
-        both = np.concatenate([plus, minus], axis=1).reshape(-1, 6)  # (n * 12, 6)
-        mapped = self.to_eme2000(both, np.repeat(t_s, 12)).reshape(n, 12, 6)
-        columns = (mapped[:, :6] - mapped[:, 6:]) / (2.0 * step)[None, :, None]  # (n, i, 6)
-        return np.swapaxes(columns, 1, 2)  # (n, 6 out, 6 in)
-
-    def covariance_to_eme2000(
-        self, covariances_si: np.ndarray, states_si: np.ndarray, t_s: np.ndarray
-    ) -> np.ndarray:
-        """Return ``(n, 6, 6)`` EME2000 covariances (m^2, m^2/s, m^2/s^2) of ``(n, 6, 6)``
-        covariances of ``(n, 6)`` states in this frame at ``t_s``: ``J P J^T``."""
-        J = self.jacobian(states_si, t_s)
-        P = J @ np.asarray(covariances_si, dtype=float) @ np.swapaxes(J, 1, 2)
-        return 0.5 * (P + np.swapaxes(P, 1, 2))
+    """A results file or scenario that cannot be exported (a run that is not there, data
+    the message cannot carry); no epoch or an unsupported frame is a FrameMappingError."""
 
 
 def sample_times(duration_s: float, step_s: float) -> np.ndarray:
@@ -229,6 +93,7 @@ __all__ = [
     "EPOCH_DECIMALS",
     "TIME_SYSTEMS",
     "ExportError",
+    "FrameMappingError",
     "StateFrame",
     "header",
     "interpolation_error_m",

@@ -13,7 +13,7 @@ from liaison_cli import __version__
 from liaison_cli.cli import app, console
 from liaison_cli.cli.navdata import (
     TIME_SYSTEMS,
-    ExportError,
+    FrameMappingError,
     StateFrame,
     interpolation_warnings,
     sample_times,
@@ -22,7 +22,7 @@ from liaison_cli.cli.navdata import (
 )
 from liaison_cli.cli.units import parse_duration_s
 from liaison_cli.constants import SECONDS_PER_DAY
-from liaison_cli.dynamics.propagate import propagate as propagate_states
+from liaison_cli.dynamics.fleet import propagate_fleet
 from liaison_cli.results import check_output_file
 from liaison_cli.results.layout import StateReference
 from liaison_cli.results.trajectory_file import write_trajectories
@@ -105,7 +105,7 @@ def propagate(
                 frame = StateFrame.of(
                     dynamics.frame, scenario.epoch, resolved.get("system") or {}, where=""
                 )
-            except ExportError:  # a frame without an EME2000 mapping: the HDF5 file only
+            except FrameMappingError:  # a frame without an EME2000 mapping: the HDF5 file only
                 frame = None
         path = check_output_file(output or Path(f"{scenario.name}_trajectories.h5"))
         if oem is not None:
@@ -119,7 +119,9 @@ def propagate(
         with console.stage(
             f"propagating {len(names)} spacecraft over {duration_s / SECONDS_PER_DAY:g} days"
         ):
-            states = propagate_states(dynamics, initial_si, t_s).states  # (n, T, 6)
+            # each spacecraft with its own model parameters (the ephemeris model's SRP
+            # surface: dynamics/fleet.py); the CRTBP in one call
+            states = propagate_fleet(dynamics, initial_si, t_s).states  # (n, T, 6)
         eme, warnings = None, []
         if frame is not None:
             eme = np.stack([frame.to_eme2000(states[k], t_s) for k in range(len(names))])

@@ -39,11 +39,7 @@ from liaison_cli.errors import (
     ScenarioError,
 )
 from liaison_cli.estimation.process_noise import ProcessNoiseForm
-from liaison_cli.frames import (
-    CanonicalUnits,
-    Primary,
-    elements_to_rotating_nd,
-)
+from liaison_cli.frames import CanonicalUnits, Primary, elements_to_rotating_nd
 from liaison_cli.measurements.error_models import (
     PAPER_DOPPLER,
     DopplerTracking,
@@ -70,7 +66,7 @@ from liaison_cli.scenario.model import (
     RotatingState,
     Scenario,
 )
-from liaison_cli.scenario.oem_truth import initial_state_nd, truth_trajectories
+from liaison_cli.scenario.oem_truth import initial_state_si, truth_trajectories
 
 
 def _build_crtbp(scenario: Scenario) -> CrtbpSystem:
@@ -313,7 +309,9 @@ def _resolve(
             state_rot_nd = state_rot_nd.copy()
         case OemTrajectory():  # `trajectory:` (scenario/oem_truth.py)
             key = path.replace("initial_state", "trajectory")
-            state_rot_nd = initial_state_nd(source, system, scenario, key)
+            state_rot_nd = system.units.state_from_si(
+                initial_state_si(source, system, scenario, key)
+            )
     state_rot_nd.setflags(write=False)
     with np.errstate(divide="ignore", invalid="ignore"):  # inf at a primary's centre, which
         jacobi = float(system.jacobi_constant(state_rot_nd))  # assemble then refuses

@@ -21,9 +21,11 @@ from liaison_cli.scenario.model import (
     HaloState,
     InitialState,
     KeplerianState,
+    OemTrajectory,
     RotatingState,
     Scenario,
 )
+from liaison_cli.scenario.oem_truth import initial_state_si
 
 #: Patch points per halo revolution when a ``halo`` state is corrected into a quasi-halo.
 QUASI_HALO_PATCHES_PER_REVOLUTION = 8
@@ -169,7 +171,8 @@ def resolve_ephemeris_state(
     the ephemeris' axes: the paper's LPF table), a rotating state mapped through the
     instantaneous Earth-Moon frame at the epoch, or a halo corrected into a quasi-halo over
     the scenario's arc (dynamics/quasi_halo.py; tens of seconds: a scenario may carry the
-    corrected state as ``cartesian`` instead)."""
+    corrected state as ``cartesian`` instead), or an OEM trajectory's state at t = 0 (its
+    EME2000 state rotated by the frame bias)."""
     moon = system.body_states_m(np.array([0.0]))[0, 0]
     match source:
         case CartesianState():
@@ -185,6 +188,9 @@ def resolve_ephemeris_state(
             if key not in halos:
                 halos[key] = _quasi_halo(source, system.for_spacecraft(index), scenario, path)
             return halos[key].copy()
+        case OemTrajectory():  # `trajectory:`: the OEM at t = 0 in GCRF (scenario/oem_truth.py)
+            key = path.replace("initial_state", "trajectory")
+            return initial_state_si(source, system, scenario, key)
     raise TypeError(f"unknown initial state {source!r}")  # pragma: no cover
 
 

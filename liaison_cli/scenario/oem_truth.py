@@ -4,13 +4,16 @@ object: NAME}`` in the scenario's spacecraft block, instead of ``initial_state``
 The object's segment is interpolated as its metadata says (``INTERPOLATION`` LAGRANGE,
 HERMITE or LINEAR with ``INTERPOLATION_DEGREE``; absent: LAGRANGE of degree 7, what liaison
 writes), in the OEM's frame (EME2000 about the Earth: smooth, inertial), at TDB seconds past
-the scenario epoch, then mapped to the CRTBP's rotating frame by
-``dynamics.ephemeris.eme2000_to_crtbp`` (SI: m, m/s). Lagrange: the polynomial through the
-``degree + 1`` nearest states, position and velocity alike; Hermite: through the ``degree // 2
-+ 1`` nearest states with their velocities as the position's derivatives, the velocity that
-polynomial's derivative (the usual OEM reading: Orekit's, GMAT's). Both vectorised over the
-query epochs (one window per epoch); tests check them against scipy's ``BarycentricInterpolator``
-and ``KroghInterpolator`` on the same nodes.
+the scenario epoch, then mapped to the dynamics' frame (SI: m, m/s). Lagrange: the
+polynomial through the ``degree + 1`` nearest states, position and velocity alike; Hermite:
+through the ``degree // 2 + 1`` nearest states with their velocities as the position's
+derivatives, the velocity that polynomial's derivative (the usual OEM reading: Orekit's,
+GMAT's). Both vectorised over the query epochs (one window per epoch); tests check them
+against scipy's ``BarycentricInterpolator`` and ``KroghInterpolator`` on the same nodes.
+
+The map to the dynamics' frame is ``dynamics.state_frame.StateFrame``, the one of `liaison
+export`: to the CRTBP's rotating frame by ``eme2000_to_crtbp`` at each query's epoch, or to
+the ephemeris model's GCRF by the IERS frame bias.
 
 Errors are located at the scenario's ``spacecraft[i].trajectory`` keys (ScenarioError): an
 unreadable OEM (its own located CcsdsError), an unknown object, a frame or centre other than
@@ -25,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from liaison_cli.ccsds import read_oem
+from liaison_cli.dynamics.state_frame import FrameMappingError, StateFrame
 from liaison_cli.errors import InputError, ScenarioError
-from liaison_cli.frames import Frame
 from liaison_cli.scenario.model import OemTrajectory, Scenario
 
 #: What an OEM without INTERPOLATION metadata is read with (what liaison's writer states).
@@ -43,10 +46,7 @@ class OemTruth:
     states_m: np.ndarray  # (n, 6) EME2000, m and m/s
     method: str
     degree: int
-    scale: np.ndarray  # (6,) SI size of the rotating frame's units
-    epoch_tdb_jd: tuple[float, float]
-    mass_ratio: float
-    time_unit_s: float
+    frame: StateFrame  # EME2000 <-> the dynamics' frame at the scenario epoch
 
     def inertial(self, t_s: np.ndarray) -> np.ndarray:
         """``(T, 6)`` interpolated EME2000 states (m, m/s)."""
@@ -62,17 +62,8 @@ class OemTruth:
         return lagrange(self.t_s, self.states_m, t_s, self.degree)
 
     def __call__(self, t_s: np.ndarray) -> np.ndarray:
-        from liaison_cli.dynamics.ephemeris import eme2000_to_crtbp
-
         t_s = np.atleast_1d(np.asarray(t_s, dtype=float))
-        nd = eme2000_to_crtbp(
-            self.inertial(t_s),
-            t_s,
-            epoch_tdb_jd=self.epoch_tdb_jd,
-            mass_ratio=self.mass_ratio,
-            time_unit_s=self.time_unit_s,
-        )
-        return nd * self.scale
+        return self.frame.from_eme2000(self.inertial(t_s), t_s)
 
 
 def _windows(nodes: np.ndarray, t: np.ndarray, size: int) -> np.ndarray:
@@ -145,11 +136,14 @@ def oem_truth(source: OemTrajectory, system, scenario: Scenario, key: str) -> Oe
         raise fail(
             "oem", "an OEM file (relative to the scenario's directory)", f"{path}: no such file"
         )
-    if system.frame is not Frame.EM_ROTATING or scenario.epoch is None:
+    try:
+        frame = StateFrame.of_dynamics(system, scenario.epoch, where=str(path))
+    except FrameMappingError as exc:
         raise fail(
-            "oem", "a crtbp scenario with 'epoch_utc' (the OEM is mapped to its rotating frame "
-            "at that epoch)", f"{system.frame.value} dynamics, epoch {scenario.epoch}",
-        )  # fmt: skip
+            "oem", "a scenario with 'epoch_utc' (the OEM's EME2000 states are mapped to the "
+            "dynamics' frame at that epoch)", f"{system.frame.value} dynamics, epoch "
+            f"{scenario.epoch}", str(exc),
+        ) from None  # fmt: skip
     oem = read_oem(path)  # its own located CcsdsError (file, line, keyword)
     segments = [s for s in oem.segments if s.object_name == source.object_name]
     names = sorted({s.object_name for s in oem.segments})
@@ -179,24 +173,20 @@ def oem_truth(source: OemTrajectory, system, scenario: Scenario, key: str) -> Oe
         degree = 1 if method == "LINEAR" else int(segment.interpolation_degree)
     if (method == "HERMITE" and segment.states_si.shape[0] < degree // 2 + 1) or degree < 1:
         raise fail("oem", f"enough states for {method} of degree {degree}", str(len(t)))
-    units = system.units
     return OemTruth(
         name=source.object_name,
         t_s=np.asarray(t, dtype=float),
         states_m=np.asarray(segment.states_si, dtype=float),
         method=method,
         degree=degree,
-        scale=np.array([units.length_m] * 3 + [units.length_m / units.time_s] * 3),
-        epoch_tdb_jd=scenario.epoch.tdb_jd,
-        mass_ratio=system.mass_ratio,
-        time_unit_s=units.time_s,
+        frame=frame,
     )
 
 
-def initial_state_nd(source: OemTrajectory, system, scenario: Scenario, key: str) -> np.ndarray:
-    """``(6,)`` the rotating nondimensional state at t = 0 of an OEM trajectory."""
-    truth = oem_truth(source, system, scenario, key)
-    return truth(np.zeros(1))[0] / truth.scale
+def initial_state_si(source: OemTrajectory, system, scenario: Scenario, key: str) -> np.ndarray:
+    """``(6,)`` the state at t = 0 of an OEM trajectory in the dynamics' frame (SI: the
+    CRTBP's rotating frame, or the ephemeris model's GCRF)."""
+    return oem_truth(source, system, scenario, key)(np.zeros(1))[0]
 
 
 def truth_trajectories(scenario: Scenario, system) -> tuple:

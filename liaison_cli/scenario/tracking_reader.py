@@ -1,7 +1,8 @@
 """Tracking data and a-priori estimates from CCSDS files for `liaison estimate`
 (campaign/estimate.py): a TDM's records become :class:`~liaison_cli.campaign.estimate.
 TrackingData` of the scenario's observables (times converted to TDB seconds past the scenario
-epoch), OPMs the a-priori states and covariance in the dynamics' frame. Every problem is a
+epoch), OPMs the a-priori states and covariance in the dynamics' frame (the CRTBP's rotating
+frame or the ephemeris model's GCRF: ``campaign.estimate.state_frame``). Every problem is a
 located :class:`~liaison_cli.errors.CcsdsError` (file, line, keyword, expected, got).
 """
 
@@ -12,7 +13,7 @@ from collections.abc import Sequence
 import erfa
 import numpy as np
 
-from liaison_cli.campaign.estimate import TrackingData, crtbp_maps
+from liaison_cli.campaign.estimate import TrackingData, state_frame
 from liaison_cli.campaign.setup import CampaignSetup
 from liaison_cli.ccsds.epochs import Epochs
 from liaison_cli.ccsds.opm import Opm
@@ -199,12 +200,22 @@ def _check_unique(data: TrackingData, setup: CampaignSetup, file: str | None) ->
 def initial_estimate_from_opms(
     setup: CampaignSetup, opms: Sequence[tuple[Opm, str | None]]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Return the a-priori states ``(6 n_sc,)`` (SI, rotating) and their covariance: a
-    spacecraft's from the OPM whose OBJECT_NAME is its name (EME2000 about the Earth at the
-    scenario epoch, mapped with ``eme2000_to_crtbp``, the covariance with that map's
-    Jacobian ``J P J^T``, central differences of an affine map), the others the scenario's
-    (its initial state, the ``filter:`` a-priori sigmas). ``opms`` pairs each with its file."""
-    from_eme2000, _ = crtbp_maps(setup)
+    """Return the a-priori states ``(6 n_sc,)`` (SI, the dynamics' frame) and their
+    covariance: a spacecraft's from the OPM whose OBJECT_NAME is its name (EME2000 about the
+    Earth at the scenario epoch, mapped by ``campaign.estimate.state_frame``: to the CRTBP's
+    rotating frame with ``eme2000_to_crtbp``, or to the ephemeris model's GCRF by the frame
+    bias; the covariance ``J P J^T`` with that map's Jacobian), the others the scenario's
+    (its initial state, the ``filter:`` a-priori sigmas). ``opms`` pairs each with its file.
+
+    Raises
+    ------
+    CcsdsError
+        Naming the OPM file and keyword: an unknown or repeated object, another frame or
+        centre, an epoch other than the scenario's.
+    FrameMappingError
+        An InputError: a scenario without a calendar epoch.
+    """
+    frame = state_frame(setup)
     fs = setup.filter
     n_sc = len(setup.spacecraft)
     x0 = np.asarray(setup.initial_states_si, dtype=float).reshape(-1).copy()
@@ -240,23 +251,13 @@ def initial_estimate_from_opms(
             )  # fmt: skip
         s = setup.spacecraft.index(opm.object_name)
         block = slice(6 * s, 6 * s + 6)
-        x0[block] = from_eme2000(opm.state_si[None], np.zeros(1))[0]
+        state = np.asarray(opm.state_si, dtype=float)[None]  # (1, 6) at t = 0
+        x0[block] = frame.from_eme2000(state, np.zeros(1))[0]
         if opm.covariance_si is not None:
-            J = _jacobian(lambda v: from_eme2000(v[None], np.zeros(1))[0], opm.state_si)
-            P0[block, block] = J @ opm.covariance_si @ J.T
+            P0[block, block] = frame.covariance_from_eme2000(
+                np.asarray(opm.covariance_si, dtype=float)[None], state, np.zeros(1)
+            )[0]
     return x0, 0.5 * (P0 + P0.T)
-
-
-def _jacobian(f, x: np.ndarray) -> np.ndarray:
-    """Central differences of ``f`` at ``x`` (1 km, 1 mm/s steps: the map is affine, so the
-    steps only set the rounding, ~1e-11 relative)."""
-    steps = np.array([1e3] * 3 + [1e-3] * 3)
-    J = np.empty((6, 6))
-    for i in range(6):
-        d = np.zeros(6)
-        d[i] = steps[i]
-        J[:, i] = (f(x + d) - f(x - d)) / (2 * steps[i])
-    return J
 
 
 __all__ = ["initial_estimate_from_opms", "tdb_seconds_since", "tracking_from_tdm"]

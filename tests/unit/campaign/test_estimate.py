@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from ccsds_messages import header
 
-from liaison_cli.campaign.estimate import crtbp_maps, estimate
+from liaison_cli.campaign.estimate import estimate, state_frame
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.ccsds import Epochs, Opm, parse_opm, parse_tdm, write_opm, write_tdm
 from liaison_cli.ccsds.export import tdm_from_measurements
@@ -90,8 +90,9 @@ def run0_estimates(campaign) -> np.ndarray:
 
 def opm_of_run0(setup, campaign, name: str) -> str:
     """Run 0's initial estimate and a-priori covariance of spacecraft ``name`` as an OPM in
-    EME2000 (crtbp_to_eme2000; the covariance with that map's Jacobian)."""
-    _, to_eme2000 = crtbp_maps(setup)
+    EME2000 (the scenario's map: crtbp_to_eme2000 or the frame bias; the covariance with
+    that map's Jacobian by this test's own central differences)."""
+    to_eme2000 = state_frame(setup).to_eme2000
     s = setup.spacecraft.index(name)
     x0 = run0_estimates(campaign)[0, 6 * s : 6 * s + 6]
     state = to_eme2000(x0[None], np.zeros(1))[0]
