@@ -10,7 +10,7 @@ import typer
 
 from liaison_cli import __version__
 from liaison_cli.cli import app, console
-from liaison_cli.errors import InputError
+from liaison_cli.errors import InputError, ScenarioError
 
 _JSON_HELP = (
     'Print {"spacecraft": {name: {position_sigma_final_m, velocity_sigma_final_m_s, '
@@ -23,7 +23,11 @@ _JSON_HELP = (
 @app.command()
 def estimate(
     scenario_path: Annotated[
-        Path, typer.Argument(help="Scenario YAML file (with epoch_utc).", show_default=False)
+        Path,
+        typer.Argument(
+            help="Scenario YAML file with epoch_utc (CRTBP or ephemeris dynamics).",
+            show_default=False,
+        ),
     ],
     tdm: Annotated[
         Path,
@@ -37,7 +41,7 @@ def estimate(
     ] = None,
     oem: Annotated[
         Path | None,
-        typer.Option("--oem", help="Also write the estimated trajectory as an OEM (EME2000)."),
+        typer.Option("--oem", help="Also write the estimated trajectory as an OEM (EME2000, TDB)."),
     ] = None,
     initial_estimate: Annotated[
         list[Path] | None,
@@ -80,6 +84,17 @@ def estimate(
         )
 
         scenario = load_scenario(scenario_path)
+        if scenario.epoch is None:  # TDM and OPM epochs are calendar dates: t = 0 needs one
+            raise ScenarioError(
+                [
+                    scenario.issue(
+                        "epoch_utc",
+                        "the scenario's calendar epoch (the TDM's and OPMs' epochs are dates)",
+                        "none",
+                        "add 'epoch_utc: 2024-04-18T21:00:00' (or epoch_tdb) at the top level",
+                    )
+                ]
+            )
         setup, _ = assemble_campaign(scenario)
         text, source = read_message(tdm)
         data = tracking_from_tdm(setup, parse_tdm(text, source=source), file=str(tdm), text=text)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ccsds_messages import header
+from estimate_helpers import campaign_P0, run0_estimates
 
 from liaison_cli.campaign.estimate import estimate, state_frame
 from liaison_cli.campaign.monte_carlo import run_campaign
@@ -76,16 +77,6 @@ def tdm_text(setup, campaign, values=None) -> str:
 
 def read_back(setup, text: str):
     return tracking_from_tdm(setup, parse_tdm(text), file="run0.tdm", text=text)
-
-
-def run0_estimates(campaign) -> np.ndarray:
-    """``(K+1, n)`` run 0's estimates: its errors plus the truth (states and parameters)."""
-    n_sc = campaign.truth_states.shape[0]
-    truth = campaign.truth_states.transpose(1, 0, 2).reshape(-1, 6 * n_sc)
-    est = campaign.errors[0].copy()
-    est[:, : 6 * n_sc] += truth
-    est[:, 6 * n_sc :] += campaign.true_parameters[0, : est.shape[1] - 6 * n_sc]
-    return est
 
 
 def opm_of_run0(setup, campaign, name: str) -> str:
@@ -182,12 +173,6 @@ def test_estimate_from_run0_opm_gives_run0_estimate(setup, campaign):
         rtol=0,
         atol=1e-6 * float(np.nanmin(result.measurement_sigma)),
     )
-
-
-def campaign_P0(setup) -> np.ndarray:
-    fs = setup.filter
-    sd = np.tile([fs.position_sigma_m] * 3 + [fs.velocity_sigma_m_s] * 3, len(setup.spacecraft))
-    return np.diag(sd**2)
 
 
 def test_postfit_residuals_are_smaller_and_noise_like(setup, campaign):
