@@ -198,17 +198,26 @@ def _from_oem(text: str, oem: str) -> str:
 
 
 def test_a_propagated_oem_is_the_propagation_as_truth(exported, reference, tmp_path):
-    """`liaison propagate` of the ephemeris scenario (EME2000 OEM, 60 s), then the same
-    scenario with both spacecraft's truth from that OEM: the initial states and the truth at
-    the OEM's epochs are the propagation's (printed digits, 1 ns epochs, the frame bias
-    there and back); between them the truth is within 1.5x the interpolation's usual error
-    estimate (Lagrange 9 minus Lagrange 7, what the OEM says)."""
+    """`liaison propagate` of the ephemeris scenario (EME2000 OEM, 60 s; `liaison export
+    --step 60s` of its run writes the same states), then the same scenario with both
+    spacecraft's truth from that OEM: the initial states and the truth at the OEM's epochs
+    are the propagation's (printed digits, 1 ns epochs, the frame bias there and back);
+    between them the truth is within 1.5x the interpolation's usual error estimate
+    (Lagrange 9 minus Lagrange 7, what the OEM says)."""
     propagated, _ = reference
     oem = tmp_path / "propagated.oem"
     run = ["propagate", str(exported.scenario), "--oem", str(oem), "-o", str(tmp_path / "t.h5")]
     _ok(runner.invoke(app, run))
     segments = read_oem(oem).segments
     assert [(s.interpolation, s.interpolation_degree) for s in segments] == [("LAGRANGE", 7)] * 2
+    # `liaison export --step 60s` propagates the results file's truth again, each spacecraft
+    # with its own SRP surface, as `liaison propagate` does: the same states
+    again = tmp_path / "export_step.oem"
+    _ok(runner.invoke(app, ["export", str(exported.results), "--oem", str(again), "--step", "60s"]))
+    for ours, theirs in zip(read_oem(again).segments, segments, strict=True):
+        np.testing.assert_array_equal(ours.epochs.seconds_since(theirs.epochs[0]),
+                                      theirs.epochs.seconds_since(theirs.epochs[0]))  # fmt: skip
+        np.testing.assert_allclose(ours.states_si, theirs.states_si, rtol=0, atol=1e-6)
     path = tmp_path / "from_oem.yaml"
     path.write_text(_from_oem(ONE_DAY, oem.name))
     setup = assemble_campaign(load_scenario(path))[0]
