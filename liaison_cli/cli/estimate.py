@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime
 import math
 from pathlib import Path
 from typing import Annotated
@@ -11,7 +10,7 @@ import typer
 
 from liaison_cli import __version__
 from liaison_cli.cli import app, console
-from liaison_cli.errors import InputError
+from liaison_cli.errors import InputError, ScenarioError
 
 _JSON_HELP = (
     'Print {"spacecraft": {name: {position_sigma_final_m, velocity_sigma_final_m_s, '
@@ -24,7 +23,11 @@ _JSON_HELP = (
 @app.command()
 def estimate(
     scenario_path: Annotated[
-        Path, typer.Argument(help="Scenario YAML file (with epoch_utc).", show_default=False)
+        Path,
+        typer.Argument(
+            help="Scenario YAML file with epoch_utc (CRTBP or ephemeris dynamics).",
+            show_default=False,
+        ),
     ],
     tdm: Annotated[
         Path,
@@ -38,7 +41,7 @@ def estimate(
     ] = None,
     oem: Annotated[
         Path | None,
-        typer.Option("--oem", help="Also write the estimated trajectory as an OEM (EME2000)."),
+        typer.Option("--oem", help="Also write the estimated trajectory as an OEM (EME2000, TDB)."),
     ] = None,
     initial_estimate: Annotated[
         list[Path] | None,
@@ -81,6 +84,17 @@ def estimate(
         )
 
         scenario = load_scenario(scenario_path)
+        if scenario.epoch is None:  # TDM and OPM epochs are calendar dates: t = 0 needs one
+            raise ScenarioError(
+                [
+                    scenario.issue(
+                        "epoch_utc",
+                        "the scenario's calendar epoch (the TDM's and OPMs' epochs are dates)",
+                        "none",
+                        "add 'epoch_utc: 2024-04-18T21:00:00' (or epoch_tdb) at the top level",
+                    )
+                ]
+            )
         setup, _ = assemble_campaign(scenario)
         text, source = read_message(tdm)
         data = tracking_from_tdm(setup, parse_tdm(text, source=source), file=str(tdm), text=text)
@@ -196,40 +210,20 @@ def _print_tables(result, summary) -> None:
 
 
 def _oem_text(setup, result, states_eme2000) -> str:
-    from liaison_cli.ccsds import Epochs, Header, write_oem
-    from liaison_cli.ccsds.export import oem_from_states
-    from liaison_cli.dynamics.ephemeris import CRTBP_TO_EME2000_METHOD
+    """The estimated trajectory as OEM text (TDB, every filter epoch up to a divergence), the
+    mapping's words (CRTBP or frame bias) in its COMMENT lines."""
+    from liaison_cli.campaign.estimate import state_frame
+    from liaison_cli.cli.navdata import trajectory_oem
 
     keep = result.t_s if result.ok else result.t_s[: result.fail_epoch]
-    n = keep.size
-    header = Header(
-        creation_date=Epochs.from_datetime(datetime.datetime.now(datetime.UTC)),
-        originator="LIAISON",
-        comments=(f"liaison {__version__} estimate of scenario '{setup.name}'",),
+    return trajectory_oem(
+        state_frame(setup),
+        keep,
+        setup.spacecraft,
+        states_eme2000[:, : keep.size],
+        time_system="TDB",
+        comments=(f"liaison estimate of scenario '{setup.name}'", "filter estimate"),
     )
-    oem = oem_from_states(
-        header=header,
-        epoch=Epochs.parse_one(setup.epoch.tdb_iso(decimals=9), "TDB"),
-        t_s=keep,
-        names=setup.spacecraft,
-        states_si=states_eme2000[:, :n],
-        center_name="EARTH",
-        ref_frame="EME2000",
-        comments=("filter estimate (liaison estimate)", *_method_lines(CRTBP_TO_EME2000_METHOD)),
-        decimals=9,
-    )
-    return write_oem(oem)
-
-
-def _method_lines(method: str) -> tuple[str, ...]:
-    words, lines, line = method.split(), [], ""
-    for word in words:
-        if len(line) + len(word) + 1 > 70:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}".strip()
-    return (*lines, line) if line else tuple(lines)
 
 
 def _write_text(path: Path, text: str) -> None:

@@ -74,8 +74,10 @@ def read_run(path: Path, run: int) -> RunExport:
     ResultsFileError
         When the file is not a readable liaison results file.
     ExportError
-        Without a calendar epoch (the message says to add ``epoch_utc``), for a run that does
-        not exist, or states in a frame with no EME2000 mapping.
+        For a run that does not exist.
+    FrameMappingError
+        Without a calendar epoch (the message says to add ``epoch_utc``), or states in a
+        frame with no EME2000 mapping.
     """
     stored = read_campaign(path)
     n_runs = stored.result.n_runs

@@ -13,7 +13,7 @@ from liaison_cli import __version__
 from liaison_cli.cli import app, console
 from liaison_cli.cli.navdata import (
     TIME_SYSTEMS,
-    ExportError,
+    FrameMappingError,
     StateFrame,
     interpolation_warnings,
     sample_times,
@@ -105,7 +105,7 @@ def propagate(
                 frame = StateFrame.of(
                     dynamics.frame, scenario.epoch, resolved.get("system") or {}, where=""
                 )
-            except ExportError:  # a frame without an EME2000 mapping: the HDF5 file only
+            except FrameMappingError:  # a frame without an EME2000 mapping: the HDF5 file only
                 frame = None
         path = check_output_file(output or Path(f"{scenario.name}_trajectories.h5"))
         if oem is not None:
@@ -119,7 +119,8 @@ def propagate(
         with console.stage(
             f"propagating {len(names)} spacecraft over {duration_s / SECONDS_PER_DAY:g} days"
         ):
-            # each spacecraft with its own SRP surface in an ephemeris scenario (fleet.py)
+            # each spacecraft with its own model parameters (the ephemeris model's SRP
+            # surface: dynamics/fleet.py); the CRTBP in one call
             states = propagate_fleet(dynamics, initial_si, t_s).states  # (n, T, 6)
         eme, warnings = None, []
         if frame is not None:

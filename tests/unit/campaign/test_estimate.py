@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from ccsds_messages import header
+from estimate_helpers import campaign_P0, run0_estimates
 
-from liaison_cli.campaign.estimate import crtbp_maps, estimate
+from liaison_cli.campaign.estimate import estimate, state_frame
 from liaison_cli.campaign.monte_carlo import run_campaign
 from liaison_cli.ccsds import Epochs, Opm, parse_opm, parse_tdm, write_opm, write_tdm
 from liaison_cli.ccsds.export import tdm_from_measurements
@@ -78,20 +79,11 @@ def read_back(setup, text: str):
     return tracking_from_tdm(setup, parse_tdm(text), file="run0.tdm", text=text)
 
 
-def run0_estimates(campaign) -> np.ndarray:
-    """``(K+1, n)`` run 0's estimates: its errors plus the truth (states and parameters)."""
-    n_sc = campaign.truth_states.shape[0]
-    truth = campaign.truth_states.transpose(1, 0, 2).reshape(-1, 6 * n_sc)
-    est = campaign.errors[0].copy()
-    est[:, : 6 * n_sc] += truth
-    est[:, 6 * n_sc :] += campaign.true_parameters[0, : est.shape[1] - 6 * n_sc]
-    return est
-
-
 def opm_of_run0(setup, campaign, name: str) -> str:
     """Run 0's initial estimate and a-priori covariance of spacecraft ``name`` as an OPM in
-    EME2000 (crtbp_to_eme2000; the covariance with that map's Jacobian)."""
-    _, to_eme2000 = crtbp_maps(setup)
+    EME2000 (the scenario's map: crtbp_to_eme2000 or the frame bias; the covariance with
+    that map's Jacobian by this test's own central differences)."""
+    to_eme2000 = state_frame(setup).to_eme2000
     s = setup.spacecraft.index(name)
     x0 = run0_estimates(campaign)[0, 6 * s : 6 * s + 6]
     state = to_eme2000(x0[None], np.zeros(1))[0]
@@ -181,12 +173,6 @@ def test_estimate_from_run0_opm_gives_run0_estimate(setup, campaign):
         rtol=0,
         atol=1e-6 * float(np.nanmin(result.measurement_sigma)),
     )
-
-
-def campaign_P0(setup) -> np.ndarray:
-    fs = setup.filter
-    sd = np.tile([fs.position_sigma_m] * 3 + [fs.velocity_sigma_m_s] * 3, len(setup.spacecraft))
-    return np.diag(sd**2)
 
 
 def test_postfit_residuals_are_smaller_and_noise_like(setup, campaign):
