@@ -158,24 +158,14 @@ def _finite(value):
 
 
 def _print_tables(result, summary) -> None:
+    from liaison_cli.results.estimate_file import FINAL_COLUMNS, final_cells
+
     table = console.make_table(
         "Final estimate (last epoch, 3-D)",
-        ["spacecraft", "position 1-sigma (m)", "velocity 1-sigma (m/s)", "position error (m)",
-         "velocity error (m/s)"],
-    )  # fmt: skip
+        ["spacecraft", *(heading for _, heading in FINAL_COLUMNS)],
+    )
     for name, row in summary["spacecraft"].items():
-        table.add_row(
-            name,
-            *(
-                "n/a" if row[k] is None else f"{row[k]:.4g}"
-                for k in (
-                    "position_sigma_final_m",
-                    "velocity_sigma_final_m_s",
-                    "position_error_final_m",
-                    "velocity_error_final_m_s",
-                )
-            ),
-        )
+        table.add_row(name, *final_cells(row))
     console.print_table(table)
     states = console.make_table(
         "Final state (dynamics frame, SI)", ["state", "estimate", "1-sigma", "unit"]

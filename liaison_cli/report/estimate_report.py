@@ -10,7 +10,12 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from liaison_cli.report import figures
-from liaison_cli.results.estimate_file import StoredEstimate, read_estimate
+from liaison_cli.results.estimate_file import (
+    FINAL_COLUMNS,
+    StoredEstimate,
+    final_cells,
+    read_estimate,
+)
 
 _DAY_S = 86400.0
 
@@ -77,21 +82,11 @@ def write_estimate_report(path: Path, directory: Path, *, dpi: int) -> tuple[Pat
         f"{r['used']:,} measurements used, {r['rejected']:,} rejected by residual editing; "
         f"post-fit RMS {r['rms']:.3f} measurement sigmas.",
         "",
-        "| spacecraft | position 1-sigma (m) | velocity 1-sigma (m/s) | position error (m) "
-        "| velocity error (m/s) |",
-        "|---|---|---|---|---|",
+        "| spacecraft | " + " | ".join(heading for _, heading in FINAL_COLUMNS) + " |",
+        "|---|" + "---|" * len(FINAL_COLUMNS),
     ]
     for name, row in stored.summary["spacecraft"].items():
-        cells = [
-            "n/a" if row[k] is None else f"{row[k]:.4g}"
-            for k in (
-                "position_sigma_final_m",
-                "velocity_sigma_final_m_s",
-                "position_error_final_m",
-                "velocity_error_final_m_s",
-            )
-        ]
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(final_cells(row)) + " |")
     lines += [""]
     for fig_path, title in zip(written, ("Residuals", "Estimate 1-sigma"), strict=True):
         lines += [f"## {title}", "", f"![{title}]({fig_path.name})", ""]

@@ -32,6 +32,20 @@ ESTIMATE_FORMAT_NAME = "liaison_estimate"
 ESTIMATE_FORMAT_VERSION = 1
 PER_ESTIMATE_STATE = "see estimate/state_units"
 PER_ESTIMATE_OBSERVABLE = "see estimate/observable_units"
+#: The per-spacecraft summary's keys (``liaison estimate --json``) and their table headings.
+FINAL_COLUMNS = (
+    ("position_sigma_final_m", "position 1-sigma (m)"),
+    ("velocity_sigma_final_m_s", "velocity 1-sigma (m/s)"),
+    ("position_error_final_m", "position error (m)"),
+    ("velocity_error_final_m_s", "velocity error (m/s)"),
+)
+
+
+def final_cells(row: dict[str, float | None]) -> list[str]:
+    """A spacecraft's summary ``row`` as table cells: 4 significant digits, ``n/a`` where
+    there is no value (errors without a truth)."""
+    return ["n/a" if row[k] is None else f"{row[k]:.4g}" for k, _ in FINAL_COLUMNS]
+
 
 _S, _O = PER_ESTIMATE_STATE, PER_ESTIMATE_OBSERVABLE
 
