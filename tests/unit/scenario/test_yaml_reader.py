@@ -24,6 +24,7 @@ from liaison_cli.scenario import (
     load_scenario,
     load_scenario_text,
 )
+from liaison_cli.scenario.model import OemTrajectory
 from liaison_cli.scenario.yaml_reader import MAX_DURATION_S
 from liaison_cli.time import Epoch
 
@@ -451,4 +452,5 @@ def test_schema_example_in_the_scenarios_readme_loads():
         RotatingState,
         KeplerianState,
         HaloState,
+        OemTrajectory,  # read as written; its file is opened when the scenario is assembled
     ]
