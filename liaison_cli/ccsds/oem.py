@@ -121,6 +121,9 @@ class OemSegment:
         COMMENT lines at the start of the ephemeris data.
     covariance : OemCovariance | None
         Optional covariance section.
+    state_lines : tuple of int
+        The file's line number of each state line (empty for a segment made in code), so
+        that a later check of the states can name the line.
     """
 
     object_name: str
@@ -139,6 +142,7 @@ class OemSegment:
     comments: tuple[str, ...] = ()
     data_comments: tuple[str, ...] = ()
     covariance: OemCovariance | None = None
+    state_lines: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         for keyword, value in (("OBJECT_NAME", self.object_name), ("OBJECT_ID", self.object_id)):
@@ -442,6 +446,7 @@ def _read_segment(source: Source, lines: list[Line], index: int) -> tuple[OemSeg
         comments=tuple(comments),
         data_comments=tuple(data_comments),
         covariance=covariance,
+        state_lines=tuple(numbers),
     )
     return segment, index
 

@@ -123,6 +123,25 @@ def hermite(nodes: np.ndarray, states: np.ndarray, t: np.ndarray, degree: int) -
     return np.concatenate([position, velocity], axis=1)
 
 
+#: A step between two OEM states more than this many times both neighbouring steps (or its one
+#: neighbour at an end) is a gap: a variable-step ephemeris changes its step gradually (GMAT's,
+#: at LPF's perilune, by less than 2 from one step to the next), a hole in the data at once.
+GAP_RATIO = 10.0
+
+
+def first_gap(t_s: np.ndarray) -> int | None:
+    """Index ``k`` of the first step ``t_s[k] -> t_s[k + 1]`` longer than :data:`GAP_RATIO`
+    times its neighbouring steps, or None."""
+    steps = np.diff(np.asarray(t_s, dtype=float))
+    if steps.size < 2:
+        return None
+    before = np.concatenate([[0.0], steps[:-1]])
+    after = np.concatenate([steps[1:], [0.0]])
+    neighbours = np.maximum(before, after)
+    gaps = np.flatnonzero(steps > GAP_RATIO * neighbours)
+    return int(gaps[0]) if gaps.size else None
+
+
 def oem_truth(source: OemTrajectory, system, scenario: Scenario, key: str) -> OemTruth:
     """Read and check ``source`` for the scenario's spacecraft at key path ``key``
     (``spacecraft[i].trajectory``); raise a located ScenarioError when it cannot serve."""
@@ -166,6 +185,17 @@ def oem_truth(source: OemTrajectory, system, scenario: Scenario, key: str) -> Oe
         raise fail(
             "oem", f"states covering the scenario's span 0 .. {scenario.duration_s:g} s",
             f"{t[0]:.3f} .. {t[-1]:.3f} s past the epoch in {path}",
+        )  # fmt: skip
+    gap = first_gap(t)
+    if gap is not None:
+        line = f"line {segment.state_lines[gap + 1]} of " if segment.state_lines else ""
+        steps = np.diff(t)
+        near = ", ".join(f"{s:.6g} s" for s in steps[max(gap - 1, 0) : gap + 2] if s != steps[gap])
+        raise fail(
+            "oem", f"states without a gap: no step more than {GAP_RATIO:g} times its neighbours' "
+            "(an OEM segment is interpolated across every step)",
+            f"a {steps[gap]:.6g} s step before the state at {line}{path} (next to {near})",
+            "give the states across the gap, or make the scenario's span end before it",
         )  # fmt: skip
     method, degree = DEFAULT_INTERPOLATION
     if segment.interpolation is not None:

@@ -180,8 +180,38 @@ def test_oem_truth_errors_are_located(tmp_path):
             assemble_campaign(load_scenario(bad))
         message = str(info.value)
         assert key in message and "bad.yaml" in message, (kind, message)
+    # a hole in LPF's states: 20 state lines gone mid-segment (a 21-step jump)
+    lines = (tmp_path / "truth.oem").read_text().splitlines(keepends=True)
+    lpf = next(i for i, line in enumerate(lines) if line.startswith("OBJECT_NAME = LPF"))
+    first = next(i for i in range(lpf, len(lines)) if lines[i].startswith("META_STOP")) + 1
+    while not lines[first][:1].isdigit():  # COMMENT lines before the states
+        first += 1
+    cut = first + 30
+    original = "".join(lines)
+    (tmp_path / "truth.oem").write_text("".join(lines[:cut] + lines[cut + 20 :]))
+    with pytest.raises(ScenarioError) as info:
+        assemble_campaign(load_scenario(path))
+    message = str(info.value)
+    assert "trajectory.oem" in message and "without a gap" in message, message
+    assert f"line {cut + 1} of" in message and "truth.oem" in message, message
+    (tmp_path / "truth.oem").write_text(original)
     frame = (tmp_path / "truth.oem").read_text().replace("REF_FRAME = EME2000", "REF_FRAME = ICRF")
     (tmp_path / "truth.oem").write_text(frame)
     with pytest.raises(ScenarioError) as info:
         assemble_campaign(load_scenario(path))
     assert "trajectory.oem" in str(info.value) and "ICRF" in str(info.value)
+
+
+def test_a_gap_is_a_sudden_step_not_a_gradual_one():
+    """first_gap: a variable-step ephemeris (each step 1.5 times the last, as an adaptive
+    integrator's output around an apolune) has none; a hole in a regular grid is found at the
+    step before the first state after it, at either end too."""
+    from liaison_cli.scenario.oem_truth import first_gap
+
+    assert first_gap(np.cumsum(np.concatenate([[0.0], 60.0 * 1.5 ** np.arange(12)]))) is None
+    t = 60.0 * np.arange(100.0)
+    assert first_gap(t) is None
+    holed = np.delete(t, np.arange(40, 55))  # 15 states gone: a 16-step jump
+    assert first_gap(holed) == 39
+    assert first_gap(np.append(t, t[-1] + 6000.0)) == 99
+    assert first_gap(np.concatenate([[-6000.0], t])) == 0
