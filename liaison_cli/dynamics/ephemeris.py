@@ -359,6 +359,11 @@ class EphemerisSystem:
 # ---------------------------------------------------------------------------------------------
 
 
+#: How far below ``cos(a + b)`` the cosine of the discs' separation must be for
+#: :func:`conical_fraction_gradient` to take full sun without evaluating ``a``, ``b``, ``c``.
+_FULL_SUN_MARGIN = 1e-10
+
+
 @numba.njit(cache=True, inline="always")
 def conical_fraction_gradient(dx, dy, dz, sx, sy, sz, body_radius, sun_radius):
     """Fraction ``nu`` of the solar disc visible past one spherical body (conical model) and
@@ -367,7 +372,8 @@ def conical_fraction_gradient(dx, dy, dz, sx, sy, sz, body_radius, sun_radius):
     ``d`` is the spacecraft relative to the occulting body, ``s`` the Sun relative to the
     spacecraft (m).  With the apparent radii ``a = asin(R_sun / |s|)``, ``b = asin(R / |d|)``
     and separation ``c`` between the body's and the Sun's centres seen from the spacecraft:
-    1 if ``c >= a + b``, 0 if ``c <= b - a`` (umbra), ``1 - b^2 / a^2`` if ``c <= a - b``
+    1 if ``c >= a + b`` (taken first from ``cos c < cos(a + b)`` when clearly so: no inverse
+    trigonometry in full sun), 0 if ``c <= b - a`` (umbra), ``1 - b^2 / a^2`` if ``c <= a - b``
     (annular), otherwise ``1 - A / (pi a^2)`` with ``A`` the lens where the two discs overlap.
     The gradient uses ``dA/da = 2 a alpha``, ``dA/db = 2 b beta``, ``dA/dc = -2 y`` (``alpha``,
     ``beta`` the half-angles of the lens' arcs, ``2 y`` its chord) and the gradients of
@@ -377,10 +383,17 @@ def conical_fraction_gradient(dx, dy, dz, sx, sy, sz, body_radius, sun_radius):
     sn = math.sqrt(sx * sx + sy * sy + sz * sz)
     if dn <= body_radius:
         return 0.0, 0.0, 0.0, 0.0  # inside the body
-    a = math.asin(min(1.0, sun_radius / sn))
-    b = math.asin(body_radius / dn)
+    sin_a = min(1.0, sun_radius / sn)
+    sin_b = body_radius / dn
     cos_c = -(dx * sx + dy * sy + dz * sz) / (dn * sn)
     cos_c = max(-1.0, min(1.0, cos_c))
+    # full sun without the inverse trigonometry: c > a + b <=> cos c < cos(a + b), with a
+    # margin (1e-10 in cos, >= 1e-10 rad) far above the rounding of either side
+    cos_ab = math.sqrt((1.0 - sin_a * sin_a) * (1.0 - sin_b * sin_b)) - sin_a * sin_b
+    if cos_c < cos_ab - _FULL_SUN_MARGIN:
+        return 1.0, 0.0, 0.0, 0.0
+    a = math.asin(sin_a)
+    b = math.asin(sin_b)
     c = math.acos(cos_c)
     if c >= a + b:
         return 1.0, 0.0, 0.0, 0.0
@@ -518,13 +531,43 @@ def ephemeris_acceleration_partials(t, y, params, acc, dadr, dadv, with_partials
 
     ``t`` is the canonical time past the epoch, ``y`` the canonical Earth-centred state.  The
     conical shadow's own gradient is included (the cylinder's is zero almost everywhere);
-    ``da/dv = 0``.
+    ``da/dv = 0``. :func:`ephemeris_stage_bodies` then :func:`ephemeris_acceleration_bodies`.
     """
+    b = ephemeris_stage_bodies(t, params)
+    ephemeris_acceleration_bodies(y, params, b, acc, dadr, dadv, with_partials)
+
+
+@numba.njit(cache=True, inline="always")
+def ephemeris_stage_bodies(t, params):
+    """``(xm, ym, zm, xs, ys, zs)``: the geocentric Moon and Sun (m) at the canonical time ``t``
+    from the table in ``params``: what every state at ``t`` shares (the filter's lanes evaluate
+    it once per stage for all lanes with the same table, dynamics/kernels.py)."""
+    return body_positions(params, int(params[P_TABLE]), t * params[P_TIME_S])
+
+
+@numba.njit(cache=True, inline="always")
+def ephemeris_same_table(params_a, params_b):
+    """Do two kernel parameter rows give the same :func:`ephemeris_stage_bodies` at every time:
+    the same time unit, table offset and packed table (they may differ in the rest, e.g. the
+    spacecraft block)?"""
+    if params_a[P_TIME_S] != params_b[P_TIME_S] or params_a[P_TABLE] != params_b[P_TABLE]:
+        return False
+    if params_a[P_SPACECRAFT] != params_b[P_SPACECRAFT]:
+        return False
+    for i in range(int(params_a[P_TABLE]), int(params_a[P_SPACECRAFT])):
+        if params_a[i] != params_b[i]:
+            return False
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def ephemeris_acceleration_bodies(y, params, bodies, acc, dadr, dadv, with_partials):
+    """:func:`ephemeris_acceleration_partials` with the Moon and Sun positions ``bodies`` given
+    (:func:`ephemeris_stage_bodies` at the state's time): the same arithmetic."""
     L = params[P_LENGTH_M]
     T = params[P_TIME_S]
-    t_s = t * T
     rx, ry, rz = y[0] * L, y[1] * L, y[2] * L
-    mx, my, mz, sx, sy, sz = body_positions(params, int(params[P_TABLE]), t_s)
+    mx, my, mz, sx, sy, sz = bodies
     for i in range(3):
         acc[i] = 0.0
     if with_partials:

@@ -10,7 +10,7 @@ State layout: ``x = [spacecraft 0 (6), spacecraft 1 (6), ..., estimated paramete
 (m, m/s, and the parameters' units); consider parameters ``c`` (q) with constant covariance
 ``B`` and a-priori value ``b0``, cross-covariance ``C`` (n, q). Each spacecraft's estimate is
 propagated with its own 6x6 STM by the one propagator's fixed-step DOP853 kernel, the
-``dynamics.propagate.LANES``-wide version (``integrate_fixed_lanes``): the runs of a group and
+``dynamics.lanes.LANES``-wide version (``integrate_fixed_lanes``): the runs of a group and
 their spacecraft share its SIMD lanes. The covariance time update uses the block-diagonal STM
 (upper triangles, mirrored) and the state-noise-compensation Q (estimation/process_noise.py
 forms); scalar measurements are processed one at a time with the Joseph-form consider update
@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from liaison_cli.dynamics.propagate import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
 from liaison_cli.errors import InputError
 from liaison_cli.estimation.consistency import nees_lanes
 from liaison_cli.estimation.parameters import parameter_terms

@@ -4,6 +4,7 @@ against finite differences, with and without shadows."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from ephemeris_reference import (
@@ -17,13 +18,16 @@ from paper_values import FOURTEEN_DAYS_S
 from scipy.integrate import solve_ivp
 
 from liaison_cli import constants
-from liaison_cli.dynamics.ephemeris import EphemerisSystem, SpacecraftSurface
-from liaison_cli.dynamics.propagate import (
-    LANE_SCRATCH_SIZE,
-    LANES,
-    integrate_fixed_lanes,
-    propagate,
+from liaison_cli.dynamics import lanes as lk
+from liaison_cli.dynamics.ephemeris import (
+    MODEL_HEADER_SIZE,
+    P_SPACECRAFT,
+    P_TABLE,
+    EphemerisSystem,
+    SpacecraftSurface,
 )
+from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.dynamics.propagate import derivatives, propagate
 from liaison_cli.errors import PropagationError
 
 EPOCH = paper_epoch_tdb()
@@ -191,24 +195,109 @@ def test_a_propagation_beyond_the_packed_granules_fails_clearly():
         propagate(system, x0, np.array([0.0, 40 * 86400.0]))
 
 
-def test_lanes_integrator_equals_the_one_by_one_steps():
-    """The filter's SIMD-lanes integrator runs the ephemeris model lane by lane, equal to the
-    fixed-step propagation to rounding."""
-    system = _system("lpf", srp=True, shadow="conical", days=1.0)
-    x0 = _initial_state(system, "lpf")
-    starts = x0 + np.outer(np.arange(LANES), [1e3, -2e3, 5e2, 1.0, -0.5, 0.2])
-    t0, t1, n = 0.0, 3600.0 / system.units.time_s, 8
-    y = np.zeros((42, LANES))
-    y[:6] = (starts / system.units.state_scale).T
-    for i in range(6):
-        y[6 + 7 * i] = 1.0
-    y = np.ascontiguousarray(y.ravel())
+#: Eight SRP surfaces, one per lane: Cr, area and mass all differ (the filter's lanes carry
+#: (run, spacecraft) rows whose only difference is this block); Cr A / m from 0.02 to 0.07 m^2/kg.
+LANE_SURFACES = tuple(
+    SpacecraftSurface(reflectivity=1.0 + 0.1 * i, area_m2=0.4 + 0.5 * i, mass_kg=20.0 + 10.0 * i)
+    for i in range(LANES)
+)
+
+
+def _shadow_lanes(system: EphemerisSystem, t_s: float) -> np.ndarray:
+    """``(LANES, 6)`` geocentric states at ``t_s`` behind the Moon: on the anti-Sun axis 3000 km
+    past its centre (umbra), across the shadow's edge (penumbra) and beyond it (full sun)."""
+    moon, sun = system.body_states_m(np.array([t_s]))[0, :, :3]
+    u = (sun - moon) / np.linalg.norm(sun - moon)
+    side = np.cross(u, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    lateral = np.array([0.0, 1.0e6, 1.72e6, 1.735e6, 1.745e6, 1.76e6, 2.5e6, 2.0e7])
+    r = moon - 3.0e6 * u + lateral[:, None] * side
+    v = np.outer(np.linspace(-1.0, 1.0, LANES), [800.0, -1200.0, 300.0])
+    return np.hstack([r, v])
+
+
+def _padded_rows(rows: np.ndarray) -> np.ndarray:
+    """``rows`` with one more slot: a zero after the even rows, and before the packed table of
+    the odd ones (their table offset one further along): every number of the model the same,
+    the table at another offset (so another table, to the lanes)."""
+    out = np.zeros((rows.shape[0], rows.shape[1] + 1))
+    out[0::2, :-1] = rows[0::2]
+    out[1::2, :MODEL_HEADER_SIZE] = rows[1::2, :MODEL_HEADER_SIZE]
+    out[1::2, MODEL_HEADER_SIZE + 1 :] = rows[1::2, MODEL_HEADER_SIZE:]
+    out[1::2, [P_TABLE, P_SPACECRAFT]] += 1
+    return out
+
+
+@pytest.mark.parametrize("with_stm", [True, False])
+@pytest.mark.parametrize("shadow", ["conical", "cylindrical", "none"])
+def test_ephemeris_lanes_kernel_equals_the_scalar_derivatives_bit_for_bit(shadow, with_stm):
+    """The lanes kernel (Moon and Sun once per table, the force model and the variational
+    equations vectorised over lanes) gives, bit for bit, what ``derivatives`` (the scalar model
+    dispatch of every other propagation) gives for each lane: lanes with eight different
+    surfaces, in the Moon's umbra, penumbra and full sun, every other one with its table at
+    another offset (so evaluating its own Moon and Sun)."""
+    system = _system("lpf", srp=True, shadow=shadow, days=1.0).for_fleet(LANE_SURFACES)
+    t_s = 0.4 * 86400.0
+    states = _shadow_lanes(system, t_s)
+    if shadow == "conical":
+        nu = [system.for_spacecraft(0).shadow_factor(t_s, r) for r in states[:, :3]]
+        assert nu[0] == 0.0 and nu[-1] == 1.0 and sum(0.0 < v < 1.0 for v in nu) >= 2, nu
+    rows = _padded_rows(system.kernel_params)
+    S = np.zeros(lk.LANE_SCRATCH_SIZE)
+    S[: 6 * LANES] = (states / system.units.state_scale).T.ravel()
+    S[6 * LANES : 42 * LANES] = np.random.default_rng(3).standard_normal(36 * LANES)
+    y_in = S[: 42 * LANES].reshape(42, LANES).T.copy()
+    t = t_s / system.units.time_s
+    lk._ephemeris_lanes_setup(rows, S)
+    assert list(S[lk._at(lk._E_LEADER, 0) : lk._at(lk._E_LEADER, LANES)]) == [0, 1] * 4
+    lk._ephemeris_derivatives_lanes(t, S, rows, with_stm)
+    n = 42 if with_stm else 6
+    got = S[lk._LANE_OUT : lk._LANE_OUT + n * LANES].reshape(n, LANES).T
+    dy, acc, dadr, dadv = np.empty(n), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    for lane in range(LANES):
+        y = y_in[lane, :n].copy()
+        derivatives(system.model_id, t, y, rows[lane], dy, with_stm, acc, dadr, dadv)
+        np.testing.assert_array_equal(got[lane], dy, err_msg=f"lane {lane}")
+
+
+@numba.njit(cache=True)
+def _lanes_step(model_id, rows, states_nd, h, n_steps):
+    """One integrate_fixed_lanes call from ``states_nd`` (LANES, 6), STMs from the identity,
+    lane ``l`` with ``rows[l]``; returns (LANES, 42)."""
+    y = np.zeros(42 * LANES)
+    for lane in range(LANES):
+        for i in range(6):
+            y[i * LANES + lane] = states_nd[lane, i]
+            y[(6 + 7 * i) * LANES + lane] = 1.0
     K = np.empty((13, 42 * LANES))
     S = np.zeros(LANE_SCRATCH_SIZE)
-    params = np.ascontiguousarray(np.tile(system.kernel_params, (LANES, 1)))  # a row per lane
-    integrate_fixed_lanes(system.model_id, params, y, t0, t1, n, True, K, S)
-    lanes = y.reshape(42, LANES).T
-    ref = propagate(system, starts, np.array([0.0, 3600.0]), with_stm=True, steps_per_interval=n)
-    np.testing.assert_allclose(
-        lanes[:, :6] * system.units.state_scale, ref.states[:, -1], rtol=1e-12, atol=1e-6
+    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, K, S)
+    return y.reshape(42, LANES).T.copy()
+
+
+def test_lanes_integrator_carries_each_lanes_surface():
+    """An hour of eight LPF-like lanes with eight surfaces (conical shadow) against the
+    fixed-step propagation of each spacecraft with its own model (``propagate``, the same 8
+    steps): equal to rounding (the lanes group their stage sums), and bit for bit equal to a
+    batch whose lanes all carry that lane's surface. Another lane's surface is far off."""
+    system = _system("lpf", srp=True, shadow="conical", days=1.0).for_fleet(LANE_SURFACES)
+    x0 = _initial_state(system, "lpf")
+    starts = x0 + np.outer(np.arange(LANES), [1e3, -2e3, 5e2, 1.0, -0.5, 0.2])
+    scale = system.units.state_scale
+    h, n = 3600.0 / system.units.time_s, 8
+    rows = system.kernel_params
+    got = _lanes_step(system.model_id, rows, starts / scale, h, n)
+    t = np.array([0.0, 3600.0])
+    for lane in range(LANES):
+        alone = system.for_spacecraft(lane)
+        ref = propagate(alone, starts[lane], t, with_stm=True, steps_per_interval=n)
+        np.testing.assert_allclose(got[lane, :6] * scale, ref.states[-1], rtol=1e-12, atol=1e-6)
+        stm = alone.units.stm_to_si(got[lane, 6:].reshape(6, 6))
+        np.testing.assert_allclose(stm, ref.stms[-1], rtol=1e-10, atol=1e-13)
+        same = _lanes_step(system.model_id, np.tile(rows[lane], (LANES, 1)), starts / scale, h, n)
+        np.testing.assert_array_equal(got[lane], same[lane], err_msg=f"lane {lane}")
+    other = propagate(system.for_spacecraft(0), starts[-1], t, steps_per_interval=n).states[-1]
+    print(
+        f"lane 7 with lane 0's surface: {np.linalg.norm(got[-1, :3] * scale[:3] - other[:3]):.3g} m"
     )
+    assert np.linalg.norm(got[-1, :3] * scale[:3] - other[:3]) > 1e-2

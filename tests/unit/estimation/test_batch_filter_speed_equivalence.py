@@ -19,6 +19,7 @@ import numba
 import numpy as np
 import pytest
 
+from liaison_cli.dynamics import lanes as lk
 from liaison_cli.dynamics import propagate as prop
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID
 from liaison_cli.estimation import batch_filter as bf
@@ -667,13 +668,13 @@ def _one_step_scalar(model_id, params, states, h, n_steps, with_stm):
 @numba.njit(cache=True)
 def _one_step_lanes(model_id, params, states, h, n_steps, with_stm):
     """integrate_fixed_lanes over ``h`` from each of ``states`` (m, 6), LANES at a time."""
-    L = prop.LANES
+    L = lk.LANES
     n = 42 if with_stm else 6
     m = states.shape[0]
     out = np.empty((m, n))
     y = np.empty(n * L)
     K = np.empty((13, n * L))
-    S = np.zeros(prop.LANE_SCRATCH_SIZE)
+    S = np.zeros(lk.LANE_SCRATCH_SIZE)
     lane_params = np.empty((L, params.shape[0]))
     for lane in range(L):
         lane_params[lane] = params
@@ -687,7 +688,7 @@ def _one_step_lanes(model_id, params, states, h, n_steps, with_stm):
             if with_stm:
                 for i in range(6):
                     y[(6 + 7 * i) * L + lane] = 1.0
-        prop.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, with_stm, K, S)
+        lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, with_stm, K, S)
         for lane in range(min(L, m - b0)):
             for i in range(n):
                 out[b0 + lane, i] = y[i * L + lane]
@@ -723,18 +724,18 @@ def test_lanes_propagator_agrees_with_integrate_fixed(earth_moon, orbit_states, 
 def test_lanes_fallback_evaluates_like_the_crtbp_lanes_kernel(earth_moon, orbit_states):
     """The lane-by-lane fallback (any model, through model_acceleration) and the vectorised
     CRTBP kernel give the same derivatives (states and STMs)."""
-    L = prop.LANES
+    L = lk.LANES
     rng = np.random.default_rng(5)
-    S_fast = np.zeros(prop.LANE_SCRATCH_SIZE)
+    S_fast = np.zeros(lk.LANE_SCRATCH_SIZE)
     for i in range(6):
         S_fast[i * L : (i + 1) * L] = orbit_states[rng.choice(len(orbit_states), L), i]
     S_fast[6 * L : 42 * L] = rng.standard_normal(36 * L)
     S_slow = S_fast.copy()
     params = np.tile(earth_moon.kernel_params, (L, 1))  # (LANES, p)
-    S_fast[prop._LANE_MU : prop._LANE_MU + L] = params[:, 0]  # as _lanes_stage stages it
-    prop._crtbp_derivatives_lanes(S_fast, True)
-    prop._derivatives_lanes_one_by_one(CRTBP_MODEL_ID, 0.0, S_slow, params, True)
-    out = slice(prop._LANE_OUT, prop._LANE_OUT + 42 * L)
+    S_fast[lk._LANE_MU : lk._LANE_MU + L] = params[:, 0]  # as _lanes_stage stages it
+    lk._crtbp_derivatives_lanes(S_fast, True)
+    lk._derivatives_lanes_one_by_one(CRTBP_MODEL_ID, 0.0, S_slow, params, True)
+    out = slice(lk._LANE_OUT, lk._LANE_OUT + 42 * L)
     np.testing.assert_allclose(S_fast[out], S_slow[out], rtol=1e-13, atol=1e-12)
 
 
@@ -742,15 +743,15 @@ def test_lanes_fallback_evaluates_like_the_crtbp_lanes_kernel(earth_moon, orbit_
 def _lanes_step_with_params(model_id, lane_params, states, h, n_steps):
     """One integrate_fixed_lanes call from ``states`` (LANES, 6), STMs from the identity, lane
     ``l`` with ``lane_params[l]``; returns (LANES, 42)."""
-    L = prop.LANES
+    L = lk.LANES
     y = np.zeros(42 * L)
     for lane in range(L):
         for i in range(6):
             y[i * L + lane] = states[lane, i]
             y[(6 + 7 * i) * L + lane] = 1.0
     K = np.empty((13, 42 * L))
-    S = np.zeros(prop.LANE_SCRATCH_SIZE)
-    prop.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, True, K, S)
+    S = np.zeros(lk.LANE_SCRATCH_SIZE)
+    lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, True, K, S)
     out = np.empty((L, 42))
     for lane in range(L):
         for i in range(42):
@@ -762,7 +763,7 @@ def test_lanes_carry_their_own_parameters(earth_moon, orbit_states):
     """A batch whose lanes carry different mass ratios equals, lane by lane and bit for bit,
     the batch where every lane carries that lane's mass ratio, and, to rounding, a separate
     propagation with each mass ratio (integrate_fixed of a CrtbpSystem of that mu)."""
-    L = prop.LANES
+    L = lk.LANES
     mus = earth_moon.mass_ratio * (1.0 + 0.05 * np.arange(L))  # 0.0122 .. 0.0164
     states = orbit_states[:: max(1, len(orbit_states) // L)][:L]
     h, n_steps = 3600.0 / earth_moon.units.time_s, 2

@@ -1,0 +1,441 @@
+"""The filter's lanes integrator: ``LANES`` fixed-step DOP853 trajectories side by side.
+
+:func:`integrate_fixed_lanes` is :func:`~liaison_cli.dynamics.propagate.integrate_fixed` (the
+one propagator's fixed-step mode, same tableau, same step) for ``LANES`` trajectories at once,
+stored component-major (structure of arrays) so that the stage sums and the model's right-hand
+side vectorise over the lanes. A model with a lanes kernel (the CRTBP, the ephemeris) is one
+branch of :func:`_lanes_stage`; any other model runs lane by lane through
+:func:`~liaison_cli.dynamics.propagate.derivatives` (the dispatch of dynamics/kernels.py). The
+batched filter (estimation/batch_filter.py) propagates its (run, spacecraft) estimates here
+(docs/design/propagator.md, "Lanes").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from liaison_cli.dynamics import dop853_tableau as _dop853
+from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID
+from liaison_cli.dynamics.ephemeris import (
+    EPHEMERIS_MODEL_ID,
+    P_GM_EARTH,
+    P_GM_MOON,
+    P_GM_SUN,
+    P_LENGTH_M,
+    P_SHADOW,
+    P_SPACECRAFT,
+    P_SRP,
+    P_SRP_1AU,
+    P_TIME_S,
+    ephemeris_same_table,
+    ephemeris_stage_bodies,
+    shadow_factor,
+    shadow_factor_gradient,
+)
+from liaison_cli.dynamics.propagate import derivatives
+
+# The DOP853 tableau as the one propagator uses it (dynamics/propagate.py).
+_N_STAGES = _dop853.N_STAGES
+_A = np.ascontiguousarray(_dop853.A[:_N_STAGES, :_N_STAGES], dtype=np.float64)
+_B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
+_C = np.ascontiguousarray(_dop853.C[:_N_STAGES], dtype=np.float64)
+
+#: Trajectories that :func:`integrate_fixed_lanes` advances side by side (its SIMD width).
+LANES = 8
+_N_MAX = 42  # state + row-major STM
+_LANE_IN = 0  # scratch layout: stage input, component-major (component i of lane l at i*LANES+l)
+_LANE_OUT = _N_MAX * LANES  # stage derivative, same layout
+_LANE_MU = 2 * _N_MAX * LANES  # the lanes' CRTBP mass ratios (copied from the parameter block)
+_LANE_ONE = _LANE_MU + LANES  # one lane's y, dy, acc, dadr, dadv (the per-lane fallback)
+# The ephemeris lanes kernel's per-lane numbers, each LANES wide from _LANE_EPH + k * LANES:
+_E_LEADER = 0  # the first lane with the same table (its Moon and Sun are this lane's)
+_E_L, _E_T, _E_GME, _E_GMM, _E_GMS = 1, 2, 3, 4, 5  # units and GMs (the parameter row's)
+_E_SRP, _E_KSRP = 6, 7  # SRP on (1.0) and P0 AU^2 Cr A / m
+_E_MX, _E_MY, _E_MZ, _E_SX, _E_SY, _E_SZ = 8, 9, 10, 11, 12, 13  # geocentric Moon, Sun (m)
+_E_NU, _E_GX, _E_GY, _E_GZ = 14, 15, 16, 17  # shadow factor and its gradient (1/m)
+_E_DADR = 18  # 9 entries, row-major
+_E_FIELDS = _E_DADR + 9
+_LANE_EPH = _LANE_ONE + 2 * _N_MAX + 3 + 9 + 9
+#: Length of the scratch array ``S`` of :func:`integrate_fixed_lanes`.
+LANE_SCRATCH_SIZE = _LANE_EPH + _E_FIELDS * LANES
+
+
+def _stage_pattern() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nonzero coefficients of each tableau row (row ``_N_STAGES``: the weights ``_B``)."""
+    nnz = np.zeros(_N_STAGES + 1, dtype=np.int64)
+    idx = np.zeros((_N_STAGES + 1, _N_STAGES), dtype=np.int64)
+    coef = np.zeros((_N_STAGES + 1, _N_STAGES))
+    for s in range(1, _N_STAGES + 1):
+        row = _B if s == _N_STAGES else _A[s, :s]
+        js = np.flatnonzero(row)
+        nnz[s] = js.size
+        idx[s, : js.size] = js
+        coef[s, : js.size] = row[js]
+    return nnz, idx, coef
+
+
+_STAGE_NNZ, _STAGE_IDX, _STAGE_COEF = _stage_pattern()
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _stage_sum(out, y, K, h, s, nw):
+    """``out[:nw] = y[:nw] + h sum_j c[s, j] K[j, :nw]`` over the nonzero coefficients of tableau
+    row ``s`` (``s = _N_STAGES``: the weights), four terms per pass; ``out`` may be ``y``."""
+    for m in range(nw):
+        out[m] = y[m]
+    nnz = _STAGE_NNZ[s]
+    p = 0
+    while p < nnz:
+        r = min(nnz - p, 4)
+        j0 = _STAGE_IDX[s, p]
+        j1 = _STAGE_IDX[s, p + 1] if r > 1 else 0
+        j2 = _STAGE_IDX[s, p + 2] if r > 2 else 0
+        j3 = _STAGE_IDX[s, p + 3] if r > 3 else 0
+        a0 = h * _STAGE_COEF[s, p]
+        a1 = h * _STAGE_COEF[s, p + 1] if r > 1 else 0.0
+        a2 = h * _STAGE_COEF[s, p + 2] if r > 2 else 0.0
+        a3 = h * _STAGE_COEF[s, p + 3] if r > 3 else 0.0
+        if r == 4:
+            for m in range(nw):
+                out[m] += (a0 * K[j0, m] + a1 * K[j1, m]) + (a2 * K[j2, m] + a3 * K[j3, m])
+        elif r == 3:
+            for m in range(nw):
+                out[m] += (a0 * K[j0, m] + a1 * K[j1, m]) + a2 * K[j2, m]
+        elif r == 2:
+            for m in range(nw):
+                out[m] += a0 * K[j0, m] + a1 * K[j1, m]
+        else:
+            for m in range(nw):
+                out[m] += a0 * K[j0, m]
+        p += r
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _crtbp_derivatives_lanes(S, with_stm):
+    """The CRTBP's :func:`derivatives` for all lanes: ``S[_LANE_IN:]`` -> ``S[_LANE_OUT:]``.
+
+    The same formulas as ``crtbp.crtbp_acceleration_partials`` (the gravity gradient taken
+    symmetric), written lane-innermost on one array at fixed offsets so that the loop over lanes
+    vectorises (no aliasing to rule out; ``error_model="numpy"`` keeps the divisions
+    branch-free: a zero distance gives inf/NaN, as a collision should). Lane ``l``'s mass ratio
+    (``params[l, 0]`` of :func:`integrate_fixed_lanes`) is read from its copy at
+    ``S[_LANE_MU + l]`` (:func:`_lanes_stage` stages it): read from
+    another array inside the loop, every lane's load would have to wait for the previous
+    lane's stores (which might alias it) and the loop would not vectorise (twice slower).
+    """
+    for lane in range(LANES):
+        mu = S[_LANE_MU + lane]
+        x0 = S[_LANE_IN + lane]
+        x1 = S[_LANE_IN + LANES + lane]
+        x2 = S[_LANE_IN + 2 * LANES + lane]
+        v0 = S[_LANE_IN + 3 * LANES + lane]
+        v1 = S[_LANE_IN + 4 * LANES + lane]
+        v2 = S[_LANE_IN + 5 * LANES + lane]
+        dx1 = x0 + mu
+        dx2 = x0 - 1.0 + mu
+        rho = x1 * x1 + x2 * x2
+        r1sq = dx1 * dx1 + rho
+        r2sq = dx2 * dx2 + rho
+        r1 = np.sqrt(r1sq)
+        r2 = np.sqrt(r2sq)
+        c1 = (1.0 - mu) / (r1sq * r1)
+        c2 = mu / (r2sq * r2)
+        S[_LANE_OUT + lane] = v0
+        S[_LANE_OUT + LANES + lane] = v1
+        S[_LANE_OUT + 2 * LANES + lane] = v2
+        S[_LANE_OUT + 3 * LANES + lane] = 2.0 * v1 + x0 - c1 * dx1 - c2 * dx2
+        S[_LANE_OUT + 4 * LANES + lane] = -2.0 * v0 + x1 - (c1 + c2) * x1
+        S[_LANE_OUT + 5 * LANES + lane] = -(c1 + c2) * x2
+        if with_stm:
+            # d(Phi)/dt = [[0, I], [G, Omega]] Phi, G the (symmetric) gravity gradient
+            k1 = 3.0 * c1 / r1sq
+            k2 = 3.0 * c2 / r2sq
+            cc = c1 + c2
+            g00 = k1 * dx1 * dx1 + k2 * dx2 * dx2 - cc + 1.0
+            g01 = k1 * dx1 * x1 + k2 * dx2 * x1
+            g02 = k1 * dx1 * x2 + k2 * dx2 * x2
+            g11 = k1 * x1 * x1 + k2 * x1 * x1 - cc + 1.0
+            g12 = k1 * x1 * x2 + k2 * x1 * x2
+            g22 = k1 * x2 * x2 + k2 * x2 * x2 - cc
+            for j in range(6):
+                p0 = S[_LANE_IN + (6 + j) * LANES + lane]
+                p1 = S[_LANE_IN + (12 + j) * LANES + lane]
+                p2 = S[_LANE_IN + (18 + j) * LANES + lane]
+                q0 = S[_LANE_IN + (24 + j) * LANES + lane]
+                q1 = S[_LANE_IN + (30 + j) * LANES + lane]
+                q2 = S[_LANE_IN + (36 + j) * LANES + lane]
+                S[_LANE_OUT + (6 + j) * LANES + lane] = q0
+                S[_LANE_OUT + (12 + j) * LANES + lane] = q1
+                S[_LANE_OUT + (18 + j) * LANES + lane] = q2
+                S[_LANE_OUT + (24 + j) * LANES + lane] = g00 * p0 + g01 * p1 + g02 * p2 + 2.0 * q1
+                S[_LANE_OUT + (30 + j) * LANES + lane] = g01 * p0 + g11 * p1 + g12 * p2 - 2.0 * q0
+                S[_LANE_OUT + (36 + j) * LANES + lane] = g02 * p0 + g12 * p1 + g22 * p2
+
+
+@numba.njit(cache=True, inline="always")
+def _at(field, lane):
+    """Index in ``S`` of the ephemeris lanes kernel's ``field`` (``_E_*``) of lane ``lane``."""
+    return _LANE_EPH + field * LANES + lane
+
+
+@numba.njit(cache=True)
+def _ephemeris_lanes_setup(params, S):
+    """Stage each lane's units, GMs and SRP constant from its parameter row ``params[l]`` in
+    ``S`` (once per :func:`integrate_fixed_lanes` call), and its leader: the first lane with
+    the same table (``ephemeris_same_table``), whose Moon and Sun it takes."""
+    for lane in range(LANES):
+        p = params[lane]
+        leader = lane
+        for j in range(lane):
+            if S[_at(_E_LEADER, j)] == j and ephemeris_same_table(params[j], p):
+                leader = j
+                break
+        S[_at(_E_LEADER, lane)] = leader
+        S[_at(_E_L, lane)] = p[P_LENGTH_M]
+        S[_at(_E_T, lane)] = p[P_TIME_S]
+        S[_at(_E_GME, lane)] = p[P_GM_EARTH]
+        S[_at(_E_GMM, lane)] = p[P_GM_MOON]
+        S[_at(_E_GMS, lane)] = p[P_GM_SUN]
+        on = p[P_SRP] != 0.0
+        o = int(p[P_SPACECRAFT])
+        S[_at(_E_SRP, lane)] = 1.0 if on else 0.0
+        S[_at(_E_KSRP, lane)] = p[P_SRP_1AU] * p[o] * p[o + 1] / p[o + 2] if on else 0.0
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _point_mass_lane(gm, dx, dy, dz, sign, a, D):
+    """``ephemeris._add_point_mass`` on values, the same arithmetic: the acceleration ``a``
+    (3-tuple) and its partials ``D`` (9-tuple, row-major) plus a point mass ``gm`` at ``d``
+    (body - spacecraft)."""
+    d2 = dx * dx + dy * dy + dz * dz
+    d1 = math.sqrt(d2)
+    c = gm / (d2 * d1)
+    k = 3.0 * c / d2
+    a = (a[0] + sign * c * dx, a[1] + sign * c * dy, a[2] + sign * c * dz)
+    D = (
+        D[0] + sign * (k * dx * dx - c),
+        D[1] + sign * (k * dx * dy),
+        D[2] + sign * (k * dx * dz),
+        D[3] + sign * (k * dy * dx),
+        D[4] + sign * (k * dy * dy - c),
+        D[5] + sign * (k * dy * dz),
+        D[6] + sign * (k * dz * dx),
+        D[7] + sign * (k * dz * dy),
+        D[8] + sign * (k * dz * dz - c),
+    )
+    return a, D
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _ephemeris_bodies_and_shadow(t, S, params, with_stm):
+    """The Moon and Sun of every lane at the canonical time ``t``, evaluated once per table
+    (the leaders of :func:`_ephemeris_lanes_setup`), and each lit lane's shadow factor with
+    its gradient (branches, asin, acos: lane by lane) into ``S``."""
+    for lane in range(LANES):
+        leader = int(S[_at(_E_LEADER, lane)])
+        if leader == lane:
+            b = ephemeris_stage_bodies(t, params[lane])
+            for i in range(6):
+                S[_at(_E_MX + i, lane)] = b[i]
+        else:
+            for i in range(6):
+                S[_at(_E_MX + i, lane)] = S[_at(_E_MX + i, leader)]
+    for lane in range(LANES):
+        nu, gx, gy, gz = 1.0, 0.0, 0.0, 0.0
+        if S[_at(_E_SRP, lane)] != 0.0:
+            L = S[_at(_E_L, lane)]
+            rx = S[_LANE_IN + lane] * L
+            ry = S[_LANE_IN + LANES + lane] * L
+            rz = S[_LANE_IN + 2 * LANES + lane] * L
+            mx, my, mz = S[_at(_E_MX, lane)], S[_at(_E_MY, lane)], S[_at(_E_MZ, lane)]
+            sx, sy, sz = S[_at(_E_SX, lane)], S[_at(_E_SY, lane)], S[_at(_E_SZ, lane)]
+            model = int(params[lane, P_SHADOW])
+            if with_stm:
+                nu, gx, gy, gz = shadow_factor_gradient(
+                    rx, ry, rz, mx, my, mz, sx, sy, sz, model, params[lane]
+                )
+            else:
+                nu = shadow_factor(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params[lane])
+        S[_at(_E_NU, lane)] = nu
+        S[_at(_E_GX, lane)] = gx
+        S[_at(_E_GY, lane)] = gy
+        S[_at(_E_GZ, lane)] = gz
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _ephemeris_derivatives_lanes(t, S, params, with_stm):
+    """The ephemeris' :func:`derivatives` for all lanes at the canonical time ``t``:
+    ``S[_LANE_IN:]`` -> ``S[_LANE_OUT:]``, equal to it bit for bit: the arithmetic of
+    ``ephemeris.ephemeris_acceleration_bodies`` and ``propagate._rates`` in the same order,
+    lane-innermost so that the loops over lanes vectorise (``lit`` and ``grad`` select what the
+    scalar kernel's branches add)."""
+    _ephemeris_bodies_and_shadow(t, S, params, with_stm)
+    for lane in range(LANES):
+        L = S[_at(_E_L, lane)]
+        T = S[_at(_E_T, lane)]
+        rx = S[_LANE_IN + lane] * L
+        ry = S[_LANE_IN + LANES + lane] * L
+        rz = S[_LANE_IN + 2 * LANES + lane] * L
+        mx, my, mz = S[_at(_E_MX, lane)], S[_at(_E_MY, lane)], S[_at(_E_MZ, lane)]
+        sx, sy, sz = S[_at(_E_SX, lane)], S[_at(_E_SY, lane)], S[_at(_E_SZ, lane)]
+        a = (0.0, 0.0, 0.0)
+        D = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        a, D = _point_mass_lane(S[_at(_E_GME, lane)], -rx, -ry, -rz, 1.0, a, D)
+        gm = S[_at(_E_GMM, lane)]
+        a, D = _point_mass_lane(gm, mx - rx, my - ry, mz - rz, 1.0, a, D)
+        b2 = mx * mx + my * my + mz * mz
+        cb = gm / (b2 * math.sqrt(b2))
+        a = (a[0] - cb * mx, a[1] - cb * my, a[2] - cb * mz)
+        gm = S[_at(_E_GMS, lane)]
+        a, D = _point_mass_lane(gm, sx - rx, sy - ry, sz - rz, 1.0, a, D)
+        b2 = sx * sx + sy * sy + sz * sz
+        cb = gm / (b2 * math.sqrt(b2))
+        a = (a[0] - cb * sx, a[1] - cb * sy, a[2] - cb * sz)
+        # SRP where lit: a repulsive point mass nu k at the Sun, then the shadow's own partial
+        k = S[_at(_E_KSRP, lane)]
+        nu = S[_at(_E_NU, lane)]
+        lit = (S[_at(_E_SRP, lane)] != 0.0) & (nu > 0.0)
+        a2, D2 = _point_mass_lane(nu * k, sx - rx, sy - ry, sz - rz, -1.0, a, D)
+        scale = T * T / L
+        S[_LANE_OUT + 3 * LANES + lane] = (a2[0] if lit else a[0]) * scale
+        S[_LANE_OUT + 4 * LANES + lane] = (a2[1] if lit else a[1]) * scale
+        S[_LANE_OUT + 5 * LANES + lane] = (a2[2] if lit else a[2]) * scale
+        for i in range(3):
+            S[_LANE_OUT + i * LANES + lane] = S[_LANE_IN + (3 + i) * LANES + lane]
+        if with_stm:
+            g0, g1, g2 = S[_at(_E_GX, lane)], S[_at(_E_GY, lane)], S[_at(_E_GZ, lane)]
+            grad = (g0 != 0.0) | (g1 != 0.0) | (g2 != 0.0)
+            p0, p1, p2 = rx - sx, ry - sy, rz - sz
+            rho2 = p0 * p0 + p1 * p1 + p2 * p2
+            c = k / (rho2 * math.sqrt(rho2))
+            D = D2 if lit else D
+            tt = T * T
+            _store_dadr(S, lane, 0, D[0] + c * p0 * g0 if grad else D[0], tt)
+            _store_dadr(S, lane, 1, D[1] + c * p0 * g1 if grad else D[1], tt)
+            _store_dadr(S, lane, 2, D[2] + c * p0 * g2 if grad else D[2], tt)
+            _store_dadr(S, lane, 3, D[3] + c * p1 * g0 if grad else D[3], tt)
+            _store_dadr(S, lane, 4, D[4] + c * p1 * g1 if grad else D[4], tt)
+            _store_dadr(S, lane, 5, D[5] + c * p1 * g2 if grad else D[5], tt)
+            _store_dadr(S, lane, 6, D[6] + c * p2 * g0 if grad else D[6], tt)
+            _store_dadr(S, lane, 7, D[7] + c * p2 * g1 if grad else D[7], tt)
+            _store_dadr(S, lane, 8, D[8] + c * p2 * g2 if grad else D[8], tt)
+    if with_stm:
+        _variational_lanes(S)
+
+
+@numba.njit(cache=True, inline="always")
+def _store_dadr(S, lane, m, value, tt):
+    """``da/dr`` entry ``m`` (row-major) of lane ``lane``, scaled to canonical units."""
+    S[_at(_E_DADR + m, lane)] = value * tt
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _variational_lanes(S):
+    """``d(Phi)/dt = [[0, I], [da/dr, 0]] Phi`` for all lanes, ``da/dr`` from ``S``: the sums of
+    ``propagate._rates`` in its order, ``da/dv = 0`` terms included (bit for bit)."""
+    for lane in range(LANES):
+        d00, d01, d02 = S[_at(_E_DADR, lane)], S[_at(_E_DADR + 1, lane)], S[_at(_E_DADR + 2, lane)]
+        d10, d11, d12 = (
+            S[_at(_E_DADR + 3, lane)],
+            S[_at(_E_DADR + 4, lane)],
+            S[_at(_E_DADR + 5, lane)],
+        )
+        d20, d21, d22 = (
+            S[_at(_E_DADR + 6, lane)],
+            S[_at(_E_DADR + 7, lane)],
+            S[_at(_E_DADR + 8, lane)],
+        )
+        for j in range(6):
+            p0 = S[_LANE_IN + (6 + j) * LANES + lane]
+            p1 = S[_LANE_IN + (12 + j) * LANES + lane]
+            p2 = S[_LANE_IN + (18 + j) * LANES + lane]
+            q0 = S[_LANE_IN + (24 + j) * LANES + lane]
+            q1 = S[_LANE_IN + (30 + j) * LANES + lane]
+            q2 = S[_LANE_IN + (36 + j) * LANES + lane]
+            S[_LANE_OUT + (6 + j) * LANES + lane] = q0
+            S[_LANE_OUT + (12 + j) * LANES + lane] = q1
+            S[_LANE_OUT + (18 + j) * LANES + lane] = q2
+            S[_LANE_OUT + (24 + j) * LANES + lane] = (
+                (0.0 + (d00 * p0 + 0.0 * q0)) + (d01 * p1 + 0.0 * q1)
+            ) + (d02 * p2 + 0.0 * q2)
+            S[_LANE_OUT + (30 + j) * LANES + lane] = (
+                (0.0 + (d10 * p0 + 0.0 * q0)) + (d11 * p1 + 0.0 * q1)
+            ) + (d12 * p2 + 0.0 * q2)
+            S[_LANE_OUT + (36 + j) * LANES + lane] = (
+                (0.0 + (d20 * p0 + 0.0 * q0)) + (d21 * p1 + 0.0 * q1)
+            ) + (d22 * p2 + 0.0 * q2)
+
+
+@numba.njit(cache=True)
+def _derivatives_lanes_one_by_one(model_id, t, S, params, with_stm):
+    """Any model's :func:`derivatives` for all lanes, one lane at a time (no SIMD), lane ``l``
+    with its parameters ``params[l]`` (``params`` (LANES, p))."""
+    n = 42 if with_stm else 6
+    o = _LANE_ONE
+    y = S[o : o + n]
+    dy = S[o + _N_MAX : o + _N_MAX + n]
+    acc = S[o + 2 * _N_MAX : o + 2 * _N_MAX + 3]
+    dadr = S[o + 2 * _N_MAX + 3 : o + 2 * _N_MAX + 12].reshape((3, 3))
+    dadv = S[o + 2 * _N_MAX + 12 : o + 2 * _N_MAX + 21].reshape((3, 3))
+    for lane in range(LANES):
+        for i in range(n):
+            y[i] = S[_LANE_IN + i * LANES + lane]
+        derivatives(model_id, t, y, params[lane], dy, with_stm, acc, dadr, dadv)
+        for i in range(n):
+            S[_LANE_OUT + i * LANES + lane] = dy[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lanes_stage(model_id, t, S, params, with_stm, K, s, nw):
+    """``K[s] = f(t, S[_LANE_IN:])`` for all lanes: the lanes version of the dispatch point
+    :func:`model_acceleration` (a model without a lanes kernel goes lane by lane)."""
+    if model_id == CRTBP_MODEL_ID:
+        if s == 0:  # a step's first stage: stage the lanes' mass ratios in S
+            for lane in range(LANES):
+                S[_LANE_MU + lane] = params[lane, 0]
+        _crtbp_derivatives_lanes(S, with_stm)
+    elif model_id == EPHEMERIS_MODEL_ID:
+        _ephemeris_derivatives_lanes(t, S, params, with_stm)
+    else:
+        _derivatives_lanes_one_by_one(model_id, t, S, params, with_stm)
+    for m in range(nw):
+        K[s, m] = S[_LANE_OUT + m]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, K, S):
+    """:func:`~liaison_cli.dynamics.propagate.integrate_fixed` for ``LANES`` trajectories at
+    once, equal to it to rounding.
+
+    ``y`` (``n * LANES``, ``n`` = 42 with the STM, 6 without) holds the lanes component-major:
+    component ``i`` of lane ``l`` at ``y[i * LANES + l]``; it is advanced in place from ``t0`` to
+    ``t1`` in ``n_steps`` equal DOP853 steps. ``K`` is ``(13, n * LANES)`` workspace and ``S``
+    ``(LANE_SCRATCH_SIZE,)``. Lanes are independent: fill unused ones with any finite state.
+    ``params`` ``(LANES, p)`` holds each lane's model parameters (the model's
+    ``kernel_params``, one row per trajectory: the ephemeris' rows differ in the spacecraft's
+    Cr, area and mass, the CRTBP repeats its ``mu``), so one batch may mix parameter values.
+    The lanes kernels' right-hand sides equal ``derivatives`` lane by lane (the ephemeris' bit
+    for bit, tests/unit/dynamics/test_ephemeris_propagation.py; the CRTBP's to rounding, its
+    gravity gradient taken symmetric).
+    The stage sums add up to four stages per pass (fewer loads and stores), so results differ
+    from ``integrate_fixed`` in the last bits only
+    (tests/unit/estimation/test_batch_filter_speed_equivalence.py). Each step evaluates its first
+    stage afresh (no first-same-as-last reuse), so a single step costs 12 evaluations, not 13.
+    """
+    nw = (_N_MAX if with_stm else 6) * LANES
+    h = (t1 - t0) / n_steps
+    t = t0
+    if model_id == EPHEMERIS_MODEL_ID:
+        _ephemeris_lanes_setup(params, S)
+    for _ in range(n_steps):
+        for m in range(nw):
+            S[_LANE_IN + m] = y[m]
+        _lanes_stage(model_id, t, S, params, with_stm, K, 0, nw)
+        for s in range(1, _N_STAGES):
+            _stage_sum(S, y, K, h, s, nw)
+            _lanes_stage(model_id, t + _C[s] * h, S, params, with_stm, K, s, nw)
+        _stage_sum(y, y, K, h, _N_STAGES, nw)
+        t += h
