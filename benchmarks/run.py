@@ -241,6 +241,7 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
     from liaison_cli.campaign.monte_carlo import run_campaign
     from liaison_cli.dynamics.ephemeris import P_TABLE
     from liaison_cli.dynamics.ephemeris_data import body_positions
+    from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
     from liaison_cli.scenario import load_scenario
     from liaison_cli.scenario.assemble import assemble_campaign
 
@@ -264,22 +265,46 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
             times.append(time.perf_counter() - start)
     med_crtbp, med_eph = statistics.median(t_crtbp), statistics.median(t_eph)
     shared = prepare_shared(eph, seed=0)
-    n_rhs = (
-        eph.monte_carlo.n_runs * len(eph.spacecraft) * shared.t_meas.size * 12 * eph.filter.substeps
-    )
+    # the filter's lanes evaluate the Moon and Sun once per stage for LANES trajectories with
+    # the same table (all of a campaign's): one evaluation per stage per group of lanes
+    n_groups = -(-eph.monte_carlo.n_runs * len(eph.spacecraft) // LANES)
+    n_rhs = n_groups * shared.t_meas.size * 12 * eph.filter.substeps
     params = eph.truth_dynamics.kernel_params[0]
     base = int(params[P_TABLE])
     sample = np.linspace(0.0, eph.duration_s, 2_000_000)
     evaluate_bodies(params, base, sample[:10])
     t_sample = median_time(partial(evaluate_bodies, params, base, sample), repeats)
     t_bodies = t_sample * n_rhs / sample.size
+    # the filter's propagation alone: the lanes integrator over a sample of the arc's steps
+    # (8 lanes with the campaign's rows and states, STMs), scaled to the campaign's
+    dynamics = eph.filter_dynamics
+    rows = np.atleast_2d(dynamics.kernel_params)
+    lanes_rows = np.ascontiguousarray(rows[np.arange(LANES) % rows.shape[0]])
+    y = np.zeros((42, LANES))
+    y[:6] = dynamics.units.state_from_si(shared.truth[np.arange(LANES) % rows.shape[0], 0]).T
+    y[6::7] = 1.0
+    y0 = np.ascontiguousarray(y.ravel())
+    K, S = np.empty((13, 42 * LANES)), np.zeros(LANE_SCRATCH_SIZE)
+    n_sample = 2000
+    h = eph.duration_s / shared.t_meas.size / dynamics.units.time_s / eph.filter.substeps
+
+    def lanes_sample(n: int) -> None:
+        integrate_fixed_lanes(dynamics.model_id, lanes_rows, y0.copy(), 0.0, n * h, n, True, K, S)
+
+    lanes_sample(2)
+    n_steps = n_groups * shared.t_meas.size * eph.filter.substeps
+    t_lanes = median_time(partial(lanes_sample, n_sample), repeats) * n_steps / n_sample
     return [
         (f"CRTBP paper campaign, time-derived, {crtbp.monte_carlo.n_runs} runs", med_crtbp,
          "1x (baseline)"),
         (f"ephemeris (HFMres) campaign, {eph.monte_carlo.n_runs} runs", med_eph,
          f"{med_eph / med_crtbp:.2f}x the time"),
-        (f"  of which Moon + Sun evaluations ({n_rhs:,} filter RHS, scaled)", t_bodies,
+        (f"  of which Moon + Sun evaluations ({n_rhs:,}: per stage per {LANES} lanes, scaled)",
+         t_bodies,
          f"{100 * t_bodies / med_eph:.0f}% share"),
+        (f"  of which the filter's propagation ({n_steps:,} steps of {LANES} lanes, scaled)",
+         t_lanes, f"{100 * t_lanes / med_eph:.0f}% share; Moon + Sun "
+         f"{100 * t_bodies / t_lanes:.0f}% of it"),
     ]  # fmt: skip
 
 

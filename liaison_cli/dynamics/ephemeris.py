@@ -455,7 +455,7 @@ def cylindrical_visible_fraction(dx, dy, dz, ux, uy, uz, body_radius):
     return 1.0 if px * px + py * py + pz * pz > body_radius * body_radius else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def shadow_factor(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params):
     """``nu`` for a geocentric spacecraft position ``r`` with the Moon at ``m`` and the Sun at
     ``s`` (geocentric, m): the product of the Earth's and the Moon's visible fractions (a
@@ -482,7 +482,7 @@ def shadow_factor(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params):
     return nu
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def shadow_factor_gradient(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params):
     """:func:`shadow_factor` and its gradient in the spacecraft position (zero for the
     cylinder, whose factor is a step): ``(nu, dnu/dx, dnu/dy, dnu/dz)``."""
@@ -554,10 +554,10 @@ def ephemeris_same_table(params_a, params_b):
         return False
     if params_a[P_SPACECRAFT] != params_b[P_SPACECRAFT]:
         return False
+    differ = 0  # counted without an early exit, so that the loop vectorises
     for i in range(int(params_a[P_TABLE]), int(params_a[P_SPACECRAFT])):
-        if params_a[i] != params_b[i]:
-            return False
-    return True
+        differ += params_a[i] != params_b[i]
+    return differ == 0
 
 
 @numba.njit(cache=True, inline="always")

@@ -433,16 +433,26 @@ def _granule(params, base, k, t_s):
 
 
 @numba.njit(cache=True, inline="always")
-def _clenshaw(params, o, n_coef, x):
-    """``sum_j c_j T_j(x)`` for the coefficients ``params[o : o + n_coef]``."""
+def _clenshaw3(params, o, n_coef, x):
+    """``sum_j c_j T_j(x)`` for each of the three components whose coefficients
+    ``params[o : o + n_coef]``, then the next ``n_coef``, then the next, follow one another:
+    Clenshaw's recurrence of the three side by side in one loop (three independent chains, so
+    not bound by one chain's latency)."""
     x2 = 2.0 * x
-    b1 = 0.0
-    b2 = 0.0
+    oy = o + n_coef
+    oz = o + 2 * n_coef
+    bx1 = bx2 = by1 = by2 = bz1 = bz2 = 0.0
     for j in range(n_coef - 1, 0, -1):
-        b0 = params[o + j] + x2 * b1 - b2
-        b2 = b1
-        b1 = b0
-    return params[o] + x * b1 - b2
+        bx0 = params[o + j] + x2 * bx1 - bx2
+        by0 = params[oy + j] + x2 * by1 - by2
+        bz0 = params[oz + j] + x2 * bz1 - bz2
+        bx2, by2, bz2 = bx1, by1, bz1
+        bx1, by1, bz1 = bx0, by0, bz0
+    return (
+        params[o] + x * bx1 - bx2,
+        params[oy] + x * by1 - by2,
+        params[oz] + x * bz1 - bz2,
+    )
 
 
 @numba.njit(cache=True)
@@ -458,9 +468,7 @@ def body_positions(params, base, t_s):
         if g < 0:
             nan = np.nan
             return nan, nan, nan, nan, nan, nan
-        px = _clenshaw(params, data, n_coef, x)
-        py = _clenshaw(params, data + n_coef, n_coef, x)
-        pz = _clenshaw(params, data + 2 * n_coef, n_coef, x)
+        px, py, pz = _clenshaw3(params, data, n_coef, x)
         wm = params[base + _MOON_W + k]
         ws = params[base + _SUN_W + k]
         xm += wm * px

@@ -12,8 +12,6 @@ batched filter (estimation/batch_filter.py) propagates its (run, spacecraft) est
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
@@ -211,7 +209,7 @@ def _point_mass_lane(gm, dx, dy, dz, sign, a, D):
     (3-tuple) and its partials ``D`` (9-tuple, row-major) plus a point mass ``gm`` at ``d``
     (body - spacecraft)."""
     d2 = dx * dx + dy * dy + dz * dz
-    d1 = math.sqrt(d2)
+    d1 = np.sqrt(d2)
     c = gm / (d2 * d1)
     k = 3.0 * c / d2
     a = (a[0] + sign * c * dx, a[1] + sign * c * dy, a[2] + sign * c * dz)
@@ -273,57 +271,67 @@ def _ephemeris_derivatives_lanes(t, S, params, with_stm):
     lane-innermost so that the loops over lanes vectorise (``lit`` and ``grad`` select what the
     scalar kernel's branches add)."""
     _ephemeris_bodies_and_shadow(t, S, params, with_stm)
-    for lane in range(LANES):
-        L = S[_at(_E_L, lane)]
-        T = S[_at(_E_T, lane)]
-        rx = S[_LANE_IN + lane] * L
-        ry = S[_LANE_IN + LANES + lane] * L
-        rz = S[_LANE_IN + 2 * LANES + lane] * L
-        mx, my, mz = S[_at(_E_MX, lane)], S[_at(_E_MY, lane)], S[_at(_E_MZ, lane)]
-        sx, sy, sz = S[_at(_E_SX, lane)], S[_at(_E_SY, lane)], S[_at(_E_SZ, lane)]
-        a = (0.0, 0.0, 0.0)
-        D = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        a, D = _point_mass_lane(S[_at(_E_GME, lane)], -rx, -ry, -rz, 1.0, a, D)
-        gm = S[_at(_E_GMM, lane)]
-        a, D = _point_mass_lane(gm, mx - rx, my - ry, mz - rz, 1.0, a, D)
-        b2 = mx * mx + my * my + mz * mz
-        cb = gm / (b2 * math.sqrt(b2))
-        a = (a[0] - cb * mx, a[1] - cb * my, a[2] - cb * mz)
-        gm = S[_at(_E_GMS, lane)]
-        a, D = _point_mass_lane(gm, sx - rx, sy - ry, sz - rz, 1.0, a, D)
-        b2 = sx * sx + sy * sy + sz * sz
-        cb = gm / (b2 * math.sqrt(b2))
-        a = (a[0] - cb * sx, a[1] - cb * sy, a[2] - cb * sz)
-        # SRP where lit: a repulsive point mass nu k at the Sun, then the shadow's own partial
-        k = S[_at(_E_KSRP, lane)]
-        nu = S[_at(_E_NU, lane)]
-        lit = (S[_at(_E_SRP, lane)] != 0.0) & (nu > 0.0)
-        a2, D2 = _point_mass_lane(nu * k, sx - rx, sy - ry, sz - rz, -1.0, a, D)
-        scale = T * T / L
-        S[_LANE_OUT + 3 * LANES + lane] = (a2[0] if lit else a[0]) * scale
-        S[_LANE_OUT + 4 * LANES + lane] = (a2[1] if lit else a[1]) * scale
-        S[_LANE_OUT + 5 * LANES + lane] = (a2[2] if lit else a[2]) * scale
-        for i in range(3):
-            S[_LANE_OUT + i * LANES + lane] = S[_LANE_IN + (3 + i) * LANES + lane]
-        if with_stm:
-            g0, g1, g2 = S[_at(_E_GX, lane)], S[_at(_E_GY, lane)], S[_at(_E_GZ, lane)]
-            grad = (g0 != 0.0) | (g1 != 0.0) | (g2 != 0.0)
-            p0, p1, p2 = rx - sx, ry - sy, rz - sz
-            rho2 = p0 * p0 + p1 * p1 + p2 * p2
-            c = k / (rho2 * math.sqrt(rho2))
-            D = D2 if lit else D
-            tt = T * T
-            _store_dadr(S, lane, 0, D[0] + c * p0 * g0 if grad else D[0], tt)
-            _store_dadr(S, lane, 1, D[1] + c * p0 * g1 if grad else D[1], tt)
-            _store_dadr(S, lane, 2, D[2] + c * p0 * g2 if grad else D[2], tt)
-            _store_dadr(S, lane, 3, D[3] + c * p1 * g0 if grad else D[3], tt)
-            _store_dadr(S, lane, 4, D[4] + c * p1 * g1 if grad else D[4], tt)
-            _store_dadr(S, lane, 5, D[5] + c * p1 * g2 if grad else D[5], tt)
-            _store_dadr(S, lane, 6, D[6] + c * p2 * g0 if grad else D[6], tt)
-            _store_dadr(S, lane, 7, D[7] + c * p2 * g1 if grad else D[7], tt)
-            _store_dadr(S, lane, 8, D[8] + c * p2 * g2 if grad else D[8], tt)
-    if with_stm:
+    if with_stm:  # the loops over lanes without a branch inside, so that they vectorise
+        for lane in range(LANES):
+            _ephemeris_lane(S, lane, True)
         _variational_lanes(S)
+    else:
+        for lane in range(LANES):
+            _ephemeris_lane(S, lane, False)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _ephemeris_lane(S, lane, partials):
+    """Lane ``lane`` of :func:`_ephemeris_derivatives_lanes`: the acceleration, and with
+    ``partials`` its ``da/dr`` into ``S``."""
+    L = S[_at(_E_L, lane)]
+    T = S[_at(_E_T, lane)]
+    rx = S[_LANE_IN + lane] * L
+    ry = S[_LANE_IN + LANES + lane] * L
+    rz = S[_LANE_IN + 2 * LANES + lane] * L
+    mx, my, mz = S[_at(_E_MX, lane)], S[_at(_E_MY, lane)], S[_at(_E_MZ, lane)]
+    sx, sy, sz = S[_at(_E_SX, lane)], S[_at(_E_SY, lane)], S[_at(_E_SZ, lane)]
+    a = (0.0, 0.0, 0.0)
+    D = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    a, D = _point_mass_lane(S[_at(_E_GME, lane)], -rx, -ry, -rz, 1.0, a, D)
+    gm = S[_at(_E_GMM, lane)]
+    a, D = _point_mass_lane(gm, mx - rx, my - ry, mz - rz, 1.0, a, D)
+    b2 = mx * mx + my * my + mz * mz
+    cb = gm / (b2 * np.sqrt(b2))
+    a = (a[0] - cb * mx, a[1] - cb * my, a[2] - cb * mz)
+    gm = S[_at(_E_GMS, lane)]
+    a, D = _point_mass_lane(gm, sx - rx, sy - ry, sz - rz, 1.0, a, D)
+    b2 = sx * sx + sy * sy + sz * sz
+    cb = gm / (b2 * np.sqrt(b2))
+    a = (a[0] - cb * sx, a[1] - cb * sy, a[2] - cb * sz)
+    # SRP where lit: a repulsive point mass nu k at the Sun, then the shadow's own partial
+    k = S[_at(_E_KSRP, lane)]
+    nu = S[_at(_E_NU, lane)]
+    lit = (S[_at(_E_SRP, lane)] != 0.0) & (nu > 0.0)
+    a2, D2 = _point_mass_lane(nu * k, sx - rx, sy - ry, sz - rz, -1.0, a, D)
+    scale = T * T / L
+    S[_LANE_OUT + 3 * LANES + lane] = (a2[0] if lit else a[0]) * scale
+    S[_LANE_OUT + 4 * LANES + lane] = (a2[1] if lit else a[1]) * scale
+    S[_LANE_OUT + 5 * LANES + lane] = (a2[2] if lit else a[2]) * scale
+    for i in range(3):
+        S[_LANE_OUT + i * LANES + lane] = S[_LANE_IN + (3 + i) * LANES + lane]
+    if partials:
+        g0, g1, g2 = S[_at(_E_GX, lane)], S[_at(_E_GY, lane)], S[_at(_E_GZ, lane)]
+        grad = (g0 != 0.0) | (g1 != 0.0) | (g2 != 0.0)
+        p0, p1, p2 = rx - sx, ry - sy, rz - sz
+        rho2 = p0 * p0 + p1 * p1 + p2 * p2
+        c = k / (rho2 * np.sqrt(rho2))
+        D = D2 if lit else D
+        tt = T * T
+        _store_dadr(S, lane, 0, D[0] + c * p0 * g0 if grad else D[0], tt)
+        _store_dadr(S, lane, 1, D[1] + c * p0 * g1 if grad else D[1], tt)
+        _store_dadr(S, lane, 2, D[2] + c * p0 * g2 if grad else D[2], tt)
+        _store_dadr(S, lane, 3, D[3] + c * p1 * g0 if grad else D[3], tt)
+        _store_dadr(S, lane, 4, D[4] + c * p1 * g1 if grad else D[4], tt)
+        _store_dadr(S, lane, 5, D[5] + c * p1 * g2 if grad else D[5], tt)
+        _store_dadr(S, lane, 6, D[6] + c * p2 * g0 if grad else D[6], tt)
+        _store_dadr(S, lane, 7, D[7] + c * p2 * g1 if grad else D[7], tt)
+        _store_dadr(S, lane, 8, D[8] + c * p2 * g2 if grad else D[8], tt)
 
 
 @numba.njit(cache=True, inline="always")

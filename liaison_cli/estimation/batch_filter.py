@@ -310,7 +310,8 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
     scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place; ``Phi`` (nr, n_sc, 6,
     6) out; ``active`` (nr,); ``truth[0, k - 1]`` (SI) and the parameters of the group's first
     trajectory start an idle lane (any finite state will do); ``lanes = (Y, Kst, S, PL)`` the
-    lanes' workspace, ``PL`` (LANES, p) the parameter block of one pass.
+    lanes' workspace, ``PL`` (n_batches, LANES, p) the passes' rows, filled once (``k == 1``;
+    a stopped run's lane keeps its row): an ephemeris row holds its table, 620 numbers.
     """
     model_id, params, n_sub, scale, ratio = (
         dynamics[0],
@@ -337,13 +338,14 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
                     Y[i * LANES + lane] = xs[rr, 6 * s + i] / scale[i]
                 else:  # an idle lane: any finite state will do
                     Y[i * LANES + lane] = truth[0, k - 1, i] / scale[i]
-            for i in range(n_par):
-                PL[lane, i] = params[rr, s, i] if use else params[0, 0, i]
+            if k == 1:
+                for i in range(n_par):
+                    PL[bt, lane, i] = params[rr, s, i] if qq < n_traj else params[0, 0, i]
             for i in range(36):
                 Y[(6 + i) * LANES + lane] = 0.0
             for i in range(6):
                 Y[(6 + 7 * i) * LANES + lane] = 1.0
-        integrate_fixed_lanes(model_id, PL, Y, t0, t1, n_sub, True, Kst, S)
+        integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, Kst, S)
         for lane in range(LANES):
             qq = bt * LANES + lane
             if qq >= n_traj:
@@ -586,7 +588,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
             np.empty(42 * LANES),
             np.empty((13, 42 * LANES)),
             np.zeros(LANE_SCRATCH_SIZE),
-            np.empty((LANES, params.shape[2])),
+            np.empty(((nr * n_sc + LANES - 1) // LANES, LANES, params.shape[2])),
         )
         T = np.empty((6, 6))
         Qs = np.empty((n_sc, 3))
