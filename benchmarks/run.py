@@ -27,9 +27,11 @@ ephemeris-campaign
     The paper's HFMres campaign (scenarios/paper/ephemeris.yaml: DE405, SRP, conical shadow,
     time-derived ranging, 100 runs, 14 days, 60 s) against the same campaign in the CRTBP
     (scenarios/paper/time_derived.yaml), ``run_campaign`` of each alternated in this process;
-    medians, the ratio (issue 12: <= 2x), and the Moon + Sun evaluations' share of the
-    ephemeris campaign: the filter's right-hand sides (runs x spacecraft x epochs x 12 stages
-    x substeps) timed as a numba loop of ``body_positions`` on a sample, scaled.
+    medians, the ratio (issue 12: <= 2x), the filter's propagation (its lanes integrator on a
+    sample of steps with the campaign's rows, scaled) and the Moon + Sun evaluations (once per
+    stage per 8 lanes: groups x epochs x 12 stages x substeps, a numba loop of
+    ``body_positions`` on a sample, scaled); both one thread, as shares of the campaign's
+    thread time (wall time x numba threads).
 sweep
     ``liaison sweep`` (a subprocess, as a user runs it) of N cases of the paper baseline
     (14 days, R runs each; the range sigma 1, 1.73, 3, 5.2, ... m, so every case does the same
@@ -294,6 +296,8 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
     lanes_sample(2)
     n_steps = n_groups * shared.t_meas.size * eph.filter.substeps
     t_lanes = median_time(partial(lanes_sample, n_sample), repeats) * n_steps / n_sample
+    # the samples run on one thread, the campaign on numba's threads: shares of its thread time
+    thread_s = med_eph * numba.get_num_threads()
     return [
         (f"CRTBP paper campaign, time-derived, {crtbp.monte_carlo.n_runs} runs", med_crtbp,
          "1x (baseline)"),
@@ -301,10 +305,10 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
          f"{med_eph / med_crtbp:.2f}x the time"),
         (f"  of which Moon + Sun evaluations ({n_rhs:,}: per stage per {LANES} lanes, scaled)",
          t_bodies,
-         f"{100 * t_bodies / med_eph:.0f}% share"),
+         f"{100 * t_bodies / thread_s:.0f}% of {numba.get_num_threads()} threads' time"),
         (f"  of which the filter's propagation ({n_steps:,} steps of {LANES} lanes, scaled)",
-         t_lanes, f"{100 * t_lanes / med_eph:.0f}% share; Moon + Sun "
-         f"{100 * t_bodies / t_lanes:.0f}% of it"),
+         t_lanes, f"{100 * t_lanes / thread_s:.0f}% of it; Moon + Sun "
+         f"{100 * t_bodies / t_lanes:.0f}% of this"),
     ]  # fmt: skip
 
 
