@@ -10,7 +10,7 @@ State layout: ``x = [spacecraft 0 (6), spacecraft 1 (6), ..., estimated paramete
 (m, m/s, and the parameters' units); consider parameters ``c`` (q) with constant covariance
 ``B`` and a-priori value ``b0``, cross-covariance ``C`` (n, q). Each spacecraft's estimate is
 propagated with its own 6x6 STM by the one propagator's fixed-step DOP853 kernel, the
-``dynamics.propagate.LANES``-wide version (``integrate_fixed_lanes``): the runs of a group and
+``dynamics.lanes.LANES``-wide version (``integrate_fixed_lanes``): the runs of a group and
 their spacecraft share its SIMD lanes. The covariance time update uses the block-diagonal STM
 (upper triangles, mirrored) and the state-noise-compensation Q (estimation/process_noise.py
 forms); scalar measurements are processed one at a time with the Joseph-form consider update
@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from liaison_cli.dynamics.propagate import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
 from liaison_cli.errors import InputError
 from liaison_cli.estimation.consistency import nees_lanes
 from liaison_cli.estimation.parameters import parameter_terms
@@ -310,7 +310,8 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
     scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place; ``Phi`` (nr, n_sc, 6,
     6) out; ``active`` (nr,); ``truth[0, k - 1]`` (SI) and the parameters of the group's first
     trajectory start an idle lane (any finite state will do); ``lanes = (Y, Kst, S, PL)`` the
-    lanes' workspace, ``PL`` (LANES, p) the parameter block of one pass.
+    lanes' workspace, ``PL`` (n_batches, LANES, p) the passes' rows, filled once (``k == 1``;
+    a stopped run's lane keeps its row): an ephemeris row holds its table, 620 numbers.
     """
     model_id, params, n_sub, scale, ratio = (
         dynamics[0],
@@ -337,13 +338,14 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
                     Y[i * LANES + lane] = xs[rr, 6 * s + i] / scale[i]
                 else:  # an idle lane: any finite state will do
                     Y[i * LANES + lane] = truth[0, k - 1, i] / scale[i]
-            for i in range(n_par):
-                PL[lane, i] = params[rr, s, i] if use else params[0, 0, i]
+            if k == 1:
+                for i in range(n_par):
+                    PL[bt, lane, i] = params[rr, s, i] if qq < n_traj else params[0, 0, i]
             for i in range(36):
                 Y[(6 + i) * LANES + lane] = 0.0
             for i in range(6):
                 Y[(6 + 7 * i) * LANES + lane] = 1.0
-        integrate_fixed_lanes(model_id, PL, Y, t0, t1, n_sub, True, Kst, S)
+        integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, Kst, S)
         for lane in range(LANES):
             qq = bt * LANES + lane
             if qq >= n_traj:
@@ -586,7 +588,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
             np.empty(42 * LANES),
             np.empty((13, 42 * LANES)),
             np.zeros(LANE_SCRATCH_SIZE),
-            np.empty((LANES, params.shape[2])),
+            np.empty(((nr * n_sc + LANES - 1) // LANES, LANES, params.shape[2])),
         )
         T = np.empty((6, 6))
         Qs = np.empty((n_sc, 3))
