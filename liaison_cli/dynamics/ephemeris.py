@@ -455,7 +455,7 @@ def cylindrical_visible_fraction(dx, dy, dz, ux, uy, uz, body_radius):
     return 1.0 if px * px + py * py + pz * pz > body_radius * body_radius else 0.0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def shadow_factor(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params):
     """``nu`` for a geocentric spacecraft position ``r`` with the Moon at ``m`` and the Sun at
     ``s`` (geocentric, m): the product of the Earth's and the Moon's visible fractions (a
