@@ -240,7 +240,7 @@ def announce_compilation() -> None:
     from liaison_cli.cli.kernels import kernels_need_compiling
 
     if kernels_need_compiling():
-        message = "compiling the numba kernels (once per installation, about a minute)"
+        message = "compiling the numba kernels (once per installation, about two minutes)"
         if error_console.is_terminal:
             error_console.print(message, style="dim", markup=False)
         else:

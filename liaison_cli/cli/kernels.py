@@ -5,7 +5,7 @@ from __future__ import annotations
 
 def kernels_need_compiling() -> bool:
     """Return True if a main kernel has no entry in numba's cache for this installation's
-    sources (the first run compiles, about a minute); False when all have one, or when numba's
+    sources (the first run compiles, about two minutes); False when all have one, or when numba's
     cache cannot be inspected (then nothing is announced).
 
     Reads numba's cache index (``Dispatcher._cache._cache_file._load_index``, which is empty
