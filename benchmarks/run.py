@@ -157,12 +157,11 @@ def bench_propagation(repeats: int) -> list[tuple[str, float, str]]:
     return rows
 
 
-def bench_ephemeris(repeats: int) -> list[tuple[str, float, str]]:
+def _body_evaluation_loop():
+    """A numba loop of ``body_positions`` over sample times (the Moon + Sun cost alone)."""
     import numba
 
-    from liaison_cli.dynamics.ephemeris import P_TABLE, EphemerisSystem, SpacecraftSurface
     from liaison_cli.dynamics.ephemeris_data import body_positions
-    from liaison_cli.dynamics.propagate import propagate
 
     @numba.njit
     def evaluate_bodies(params, base, t):
@@ -170,6 +169,15 @@ def bench_ephemeris(repeats: int) -> list[tuple[str, float, str]]:
         for i in range(t.shape[0]):
             total += body_positions(params, base, t[i])[0]
         return total
+
+    return evaluate_bodies
+
+
+def bench_ephemeris(repeats: int) -> list[tuple[str, float, str]]:
+    from liaison_cli.dynamics.ephemeris import P_TABLE, EphemerisSystem, SpacecraftSurface
+    from liaison_cli.dynamics.propagate import propagate
+
+    evaluate_bodies = _body_evaluation_loop()
 
     crtbp = CrtbpSystem.earth_moon()
     span = 14 * 86400.0
@@ -242,18 +250,11 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
     from liaison_cli.campaign.inputs import prepare_shared
     from liaison_cli.campaign.monte_carlo import run_campaign
     from liaison_cli.dynamics.ephemeris import P_TABLE
-    from liaison_cli.dynamics.ephemeris_data import body_positions
     from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
     from liaison_cli.scenario import load_scenario
     from liaison_cli.scenario.assemble import assemble_campaign
 
-    @numba.njit
-    def evaluate_bodies(params, base, t):
-        total = 0.0
-        for i in range(t.shape[0]):
-            total += body_positions(params, base, t[i])[0]
-        return total
-
+    evaluate_bodies = _body_evaluation_loop()
     paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
     crtbp, _ = assemble_campaign(load_scenario(paper / "time_derived.yaml"))
     eph, _ = assemble_campaign(load_scenario(paper / "ephemeris.yaml"))

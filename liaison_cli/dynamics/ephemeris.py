@@ -633,14 +633,30 @@ CRTBP_TO_EME2000_METHOD = (
 )
 
 
-def _earth_moon_frame_at(
-    ephemeris: Ephemeris | str, epoch_tdb_jd: tuple[float, float], t_s: np.ndarray
+def moon_states_m(
+    ephemeris: EphemerisSystem | Ephemeris | str,
+    t_s: np.ndarray,
+    *,
+    epoch_tdb_jd: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Geocentric Moon states ``(n, 6)`` and accelerations ``(n, 3)`` at ``t_s``."""
+    """Return the geocentric Moon's states ``(n, 6)`` (m, m/s, the ephemeris' axes) and
+    accelerations ``(n, 3)`` (m/s^2, central difference of its velocities) at ``t_s`` ``(n,)``
+    s past the epoch: the instantaneous Earth-Moon frame's inputs
+    (``frames.synodic_to_geocentric`` / ``geocentric_to_synodic``).
+
+    ``ephemeris`` is a model (its Moon, over its arc) or an ephemeris name or SPK path
+    (``de405``, ``de421``, ``*.bsp``), then cut over ``[min(t_s), max(t_s)]`` at
+    ``epoch_tdb_jd`` (required with a name: ValueError without). EphemerisError: an unknown
+    or unreadable ephemeris, or epochs outside its coverage.
+    """
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
-    system = EphemerisSystem.create(
-        ephemeris, epoch_tdb_jd=epoch_tdb_jd, span_s=(float(t.min()), float(t.max()))
-    )
+    system = ephemeris
+    if not isinstance(system, EphemerisSystem):
+        if epoch_tdb_jd is None:
+            raise ValueError("an ephemeris given by name needs epoch_tdb_jd")
+        system = EphemerisSystem.create(
+            ephemeris, epoch_tdb_jd=epoch_tdb_jd, span_s=(float(t.min()), float(t.max()))
+        )
     return system.body_states_m(t)[:, 0], system.moon_acceleration_m_s2(t)
 
 
@@ -661,7 +677,7 @@ def crtbp_to_eme2000(
     derivatives of positions, the plane's turn included), then through the frame bias
     (frames.icrf_to_eme2000).  :data:`CRTBP_TO_EME2000_METHOD` says so in words.
     """
-    moon, acc = _earth_moon_frame_at(ephemeris, epoch_tdb_jd, t_s)
+    moon, acc = moon_states_m(ephemeris, t_s, epoch_tdb_jd=epoch_tdb_jd)
     geo = frames.synodic_to_geocentric(states_rot_nd, moon, mass_ratio, time_unit_s, acc)
     return frames.icrf_to_eme2000(geo)
 
@@ -676,6 +692,6 @@ def eme2000_to_crtbp(
     ephemeris: Ephemeris | str = "de405",
 ) -> np.ndarray:
     """The inverse of :func:`crtbp_to_eme2000` (same arguments, same conventions)."""
-    moon, acc = _earth_moon_frame_at(ephemeris, epoch_tdb_jd, t_s)
+    moon, acc = moon_states_m(ephemeris, t_s, epoch_tdb_jd=epoch_tdb_jd)
     geo = frames.eme2000_to_icrf(states_m)
     return frames.geocentric_to_synodic(geo, moon, mass_ratio, time_unit_s, acc)
