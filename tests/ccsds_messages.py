@@ -128,6 +128,35 @@ def epoch_texts(draw, *, leap: bool = False) -> str:
 
 @st.composite
 def increasing_offsets(draw, max_size: int = 6) -> np.ndarray:
-    """Strictly increasing seconds (whole milliseconds, so three decimals print them)."""
+    """Strictly increasing seconds, whole milliseconds apart (1 ms .. 1e6 s steps); epochs
+    made from them with :func:`offset_epochs`."""
     steps = draw(st.lists(st.integers(1, 10**9), min_size=1, max_size=max_size))
     return np.cumsum(np.array(steps, dtype=np.int64)).astype(float) / 1000.0
+
+
+#: One OEM state line's values, m and m/s.
+state_rows = st.tuples(positions, positions, positions, velocities, velocities, velocities)
+
+
+@st.composite
+def sampled_series(draw, values, max_size: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """``(offsets, values)``: :func:`increasing_offsets` and one draw of ``values`` per offset,
+    as a float array (``(n,)``, or ``(n, k)`` for tuples). Drawn together, not through
+    ``st.data()``, so that a test can state an example of them with ``@example``."""
+    offsets = draw(increasing_offsets(max_size))
+    rows = draw(st.lists(values, min_size=offsets.size, max_size=offsets.size))
+    return offsets, np.array(rows, dtype=float)
+
+
+def offset_epochs(reference: str, time_system: str, offsets: np.ndarray) -> Epochs:
+    """The epochs ``offsets`` (:func:`increasing_offsets`) after ``reference``, printed with
+    three decimals or the reference's own digits if it has more (up to its 12).
+
+    Printed with fewer digits than the reference, the epochs would be the sums rounded to the
+    nearest millisecond (``Epochs.offset_by``'s contract), and sums one millisecond apart from
+    a reference off the millisecond grid round alike (``...00.0005`` plus 0.001 and 0.002 s:
+    both ``...00.002``), which no OEM or TDM may carry. With the reference on the grid the
+    sums are the reference plus whole milliseconds, exact at 3 decimals; at up to 12 their
+    float resolution (< 1e-9 s for offsets < 6e6 s) is far below the 1 ms steps."""
+    ref = Epochs.parse_one(reference, time_system)
+    return ref.offset_by(offsets, decimals=max(3, int(ref.decimals[0])))

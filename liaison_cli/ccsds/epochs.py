@@ -193,6 +193,14 @@ class Epochs:
         Calendar arithmetic (86400 s a day): exact elapsed time for TAI, TT and TDB; for UTC it
         counts no leap second, so UTC grids are made through liaison_cli/time.py instead.
 
+        Each epoch is the nearest ``10**-decimals`` s to the reference plus its seconds (to
+        float resolution), so increasing seconds give non-decreasing epochs, and strictly
+        increasing ones (what an OEM or TDM needs) when consecutive seconds are more than one
+        unit of the last digit apart, or exactly whole units apart and the reference has at
+        most ``decimals`` digits (then the epochs are the reference plus whole units). A
+        reference with more digits puts the sums off the grid: ``...00.0005`` plus 0.001 and
+        0.002 s at ``decimals=3`` are 0.0015 and 0.0025 s, both nearest to ``...00.002``.
+
         Parameters
         ----------
         seconds : array_like

@@ -9,7 +9,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from ccsds_messages import epoch_texts
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from liaison_cli.ccsds.epochs import Epochs, EpochSyntaxError
@@ -48,6 +48,46 @@ def test_offset_by_matches_datetime_to_the_printed_digits(reference, seconds):
     back = got.seconds_since(ref)
     assert np.all(np.abs(back - np.array(seconds)) <= 0.5e-6 + 4 * np.spacing(np.abs(seconds)))
     assert Epochs.parse(got.format(), "TAI").equals(got)
+
+
+def _units_after_midnight(epochs: Epochs, day: int, decimals: int) -> np.ndarray:
+    """``(n,)`` exact integer count of ``10**-decimals`` s from midnight of ``day``."""
+    whole = (epochs.day - day) * 86400 + epochs.second
+    return whole * 10**decimals + epochs.attosecond // 10 ** (18 - decimals)
+
+
+@given(
+    epoch_texts(),
+    st.integers(0, 9),
+    st.lists(st.integers(1, 10**6), min_size=1, max_size=6),
+)
+@example("1900-01-01T00:00:00.0005", 0, [10, 10])  # 1 ms and 2 ms at 4 digits
+def test_offset_by_whole_units_from_a_reference_on_the_grid_adds_them_exactly(
+    reference, extra_digits, steps
+):
+    ref = Epochs.parse_one(reference, "TDB")
+    decimals = min(12, int(ref.decimals[0]) + extra_digits)  # the reference is on the grid
+    units = np.cumsum(steps)
+    got = ref.offset_by(units / 10.0**decimals, decimals=decimals)
+    start = _units_after_midnight(ref, int(ref.day[0]), decimals)
+    assert np.array_equal(_units_after_midnight(got, int(ref.day[0]), decimals) - start, units)
+    assert got.first_not_increasing() is None
+
+
+@given(
+    epoch_texts(),
+    st.integers(0, 12),
+    st.lists(st.integers(2, 10**6), min_size=2, max_size=6),
+)
+@example("1900-01-01T00:00:00.0005", 3, [1, 2])  # 1.5 and 3.5 ms: .002 and .004
+def test_offset_by_keeps_seconds_more_than_a_unit_apart_in_strict_order(reference, decimals, steps):
+    # any reference, e.g. with more digits than printed: each epoch within half a unit of
+    # its sum, so consecutive ones are their step apart to one unit, never merged
+    ref = Epochs.parse_one(reference, "TT")
+    got = ref.offset_by(np.cumsum(steps) / 10.0**decimals, decimals=decimals)
+    apart = np.diff(_units_after_midnight(got, int(ref.day[0]), decimals))
+    assert np.all(np.abs(apart - np.array(steps[1:])) <= 1)
+    assert got.first_not_increasing() is None
 
 
 def test_day_of_year_form_is_the_same_epoch_as_the_calendar_form():

@@ -21,21 +21,20 @@ import pytest
 from ccsds_messages import (
     assert_within_printed,
     epoch_texts,
-    increasing_offsets,
-    positions,
+    offset_epochs,
     sample_oem,
     sample_opm,
     sample_tdm,
-    velocities,
+    sampled_series,
+    state_rows,
 )
 from ccsds_ndm.mapping import NDMFileFormats
 from ccsds_ndm.ndm_io import NdmIo
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from liaison_cli.ccsds import (
     SUPPORTED_TIME_SYSTEMS,
-    Epochs,
     Oem,
     OemSegment,
     Tdm,
@@ -225,20 +224,23 @@ def test_we_read_what_ccsds_ndm_writes(sample, write, parse):
 @given(
     reference=epoch_texts(),
     time_system=st.sampled_from(SUPPORTED_TIME_SYSTEMS),
-    offsets=increasing_offsets(max_size=4),
-    data=st.data(),
+    series=sampled_series(
+        st.tuples(state_rows, st.floats(1.0, 1e9)).map(lambda row: (*row[0], row[1])),
+        max_size=4,
+    ),
 )
-def test_ccsds_ndm_reads_random_oems_and_tdms_as_written(reference, time_system, offsets, data):
-    n = offsets.size
-    epochs = Epochs.parse_one(reference, time_system).offset_by(offsets, decimals=3)
-    states = np.array(
-        [
-            data.draw(
-                st.tuples(positions, positions, positions, velocities, velocities, velocities)
-            )
-            for _ in range(n)
-        ]
-    )
+@example(  # a reference past the millisecond, offsets 1 ms apart (test_round_trip.py)
+    reference="1900-01-01T00:00:00.0005",
+    time_system="UTC",
+    series=(
+        np.array([0.001, 0.002]),
+        np.array([[3.8e8, -1.0, 0.0, 1.0e3, 0.5, -2.0e-3, 7.0e7]] * 2),
+    ),
+)
+def test_ccsds_ndm_reads_random_oems_and_tdms_as_written(reference, time_system, series):
+    offsets, values = series
+    states, ranges = values[:, :6], values[:, 6]
+    epochs = offset_epochs(reference, time_system, offsets)
     segment = OemSegment(
         object_name="LPF",
         object_id="LPF",
@@ -255,7 +257,6 @@ def test_ccsds_ndm_reads_random_oems_and_tdms_as_written(reference, time_system,
         [[_value(getattr(r, k)) for k in ("x", "y", "z", "x_dot", "y_dot", "z_dot")] for r in rows]
     )
     assert np.array_equal(got, np.vectorize(lambda v: float(format_number(v)))(states / _KM))
-    ranges = np.array(data.draw(st.lists(st.floats(1.0, 1e9), min_size=n, max_size=n)))
     link = TdmSegment(
         participants=("A", "B"),
         time_system=time_system,

@@ -11,14 +11,16 @@ from ccsds_messages import (
     assert_within_printed,
     epoch_texts,
     header,
-    increasing_offsets,
+    offset_epochs,
     positions,
     sample_oem,
     sample_opm,
     sample_tdm,
+    sampled_series,
+    state_rows,
     velocities,
 )
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from liaison_cli.ccsds import (
@@ -41,6 +43,10 @@ from liaison_cli.ccsds.epochs import SUPPORTED_TIME_SYSTEMS
 
 time_systems = st.sampled_from(SUPPORTED_TIME_SYSTEMS)
 _KM = 1000.0
+#: Found by hypothesis: a reference with a digit past the millisecond and offsets 1 ms apart,
+#: which epochs printed to the millisecond merged (0.0015 and 0.0025 s both ...00.002).
+_SUB_MS_REFERENCE = "1900-01-01T00:00:00.0005"
+_ONE_MS_APART = np.array([0.001, 0.002])
 
 
 def _covariances(rng: np.random.Generator, m: int) -> np.ndarray:
@@ -52,21 +58,19 @@ def _covariances(rng: np.random.Generator, m: int) -> np.ndarray:
 @given(
     reference=epoch_texts(),
     time_system=time_systems,
-    offsets=increasing_offsets(),
-    data=st.data(),
+    series=sampled_series(state_rows),
     with_covariance=st.booleans(),
 )
-def test_oem_round_trip(reference, time_system, offsets, data, with_covariance):
+@example(
+    reference=_SUB_MS_REFERENCE,
+    time_system="UTC",
+    series=(_ONE_MS_APART, np.array([[3.8e8, -1.0, 0.0, 1.0e3, 0.5, -2.0e-3]] * 2)),
+    with_covariance=False,
+)
+def test_oem_round_trip(reference, time_system, series, with_covariance):
+    offsets, states = series
     n = offsets.size
-    epochs = Epochs.parse_one(reference, time_system).offset_by(offsets, decimals=3)
-    states = np.array(
-        [
-            data.draw(
-                st.tuples(positions, positions, positions, velocities, velocities, velocities)
-            )
-            for _ in range(n)
-        ]
-    )
+    epochs = offset_epochs(reference, time_system, offsets)
     covariance = None
     if with_covariance:
         rng = np.random.default_rng(n)
@@ -116,29 +120,27 @@ def test_oem_round_trip(reference, time_system, offsets, data, with_covariance):
 @given(
     reference=epoch_texts(),
     time_system=time_systems,
-    range_offsets=increasing_offsets(),
-    rate_offsets=increasing_offsets(),
-    data=st.data(),
+    range_series=sampled_series(st.floats(1.0, 1e9)),
+    rate_series=sampled_series(velocities),
     path=st.sampled_from(["1,2,1", "2,1,2", "1,2", "2,1"]),
 )
-def test_tdm_round_trip(reference, time_system, range_offsets, rate_offsets, data, path):
-    ref = Epochs.parse_one(reference, time_system)
-    ranges = np.array(
-        data.draw(
-            st.lists(st.floats(1.0, 1e9), min_size=range_offsets.size, max_size=range_offsets.size)
-        )
-    )
-    rates = np.array(
-        data.draw(st.lists(velocities, min_size=rate_offsets.size, max_size=rate_offsets.size))
-    )
+@example(
+    reference=_SUB_MS_REFERENCE,
+    time_system="UTC",
+    range_series=(_ONE_MS_APART, np.array([7.0e7, 7.0e7 + 1.0])),
+    rate_series=(_ONE_MS_APART, np.array([-1.0e2, 1.0e2])),
+    path="1,2,1",
+)
+def test_tdm_round_trip(reference, time_system, range_series, rate_series, path):
+    (range_offsets, ranges), (rate_offsets, rates) = range_series, rate_series
     segment = TdmSegment(
         participants=("LPF", "LUMIO"),
         time_system=time_system,
         path=path,
-        range_epochs=ref.offset_by(range_offsets, decimals=3),
+        range_epochs=offset_epochs(reference, time_system, range_offsets),
         range_m=ranges,
         range_sigma_m=2.5,
-        range_rate_epochs=ref.offset_by(rate_offsets, decimals=3),
+        range_rate_epochs=offset_epochs(reference, time_system, rate_offsets),
         range_rate_m_s=rates,
         range_rate_sigma_m_s=1.5e-4,
         comments=("liaison",),
