@@ -292,7 +292,9 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
     h = eph.duration_s / shared.t_meas.size / dynamics.units.time_s / eph.filter.substeps
 
     def lanes_sample(n: int) -> None:
-        integrate_fixed_lanes(dynamics.model_id, lanes_rows, y0.copy(), 0.0, n * h, n, True, K, S)
+        integrate_fixed_lanes(
+            dynamics.model_id, lanes_rows, y0.copy(), 0.0, n * h, n, True, False, K, S
+        )
 
     lanes_sample(2)
     n_steps = n_groups * shared.t_meas.size * eph.filter.substeps

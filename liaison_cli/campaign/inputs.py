@@ -84,6 +84,10 @@ class CampaignInputs:
     #: (K,) bool: the measurement epochs on some observable's cadence, which the NIS
     #: statistics use (several cadences put grid epochs on none); None: every epoch
     nis_epochs: np.ndarray | None = None
+    #: (n_sc,) state index of each spacecraft's estimated Cr / index of its considered one in
+    #: the consider vector, -1: none (FilterProblem); None: none at all
+    dynamic_estimated_index: np.ndarray | None = None
+    dynamic_considered_index: np.ndarray | None = None
 
     @property
     def n_runs(self) -> int:
@@ -169,6 +173,14 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
         ]
     )
     B = np.diag([p.a_priori_sigma**2 for p in considered]) if q else np.zeros((0, 0))
+    dynamic_estimated = np.full(n_sc, -1, dtype=np.int64)
+    dynamic_considered = np.full(n_sc, -1, dtype=np.int64)
+    for e, p in enumerate(estimated):
+        if p.kind is ParameterKind.REFLECTIVITY:
+            dynamic_estimated[p.spacecraft] = n_dyn + e
+    for c, p in enumerate(considered):
+        if p.kind is ParameterKind.REFLECTIVITY:
+            dynamic_considered[p.spacecraft] = c
     process_noise = (
         np.zeros(n_sc)
         if not fs.process_noise
@@ -186,7 +198,7 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
         P0=np.diag(sd**2),
         C0=np.zeros((n, q)),
         B=B,
-        b0=np.zeros(q),
+        b0=np.array([p.a_priori_value for p in considered], dtype=float),
         initiator=np.array([o.spec.initiator for o in setup.observables], dtype=np.int64),
         transponder=np.array([o.spec.transponder for o in setup.observables], dtype=np.int64),
         observable_kind=np.array([o.spec.code for o in setup.observables], dtype=np.int64),
@@ -207,6 +219,8 @@ def prepare_shared(setup: CampaignSetup, *, seed: int) -> CampaignInputs:
         true_observables=true_obs,
         available=avail,
         nis_epochs=_nis_epochs(grid.scheduled()),
+        dynamic_estimated_index=dynamic_estimated,
+        dynamic_considered_index=dynamic_considered,
     )
 
 
@@ -251,7 +265,8 @@ def draw_runs(
     x0 = np.zeros((n_runs, shared.n_states))
     y = np.empty((n_runs, K, m))
     true_bias = np.zeros((n_runs, m))
-    clock_params = tuple(p for p in parameters if p.kind is not ParameterKind.BIAS)
+    clock_kinds = (ParameterKind.CLOCK_OFFSET, ParameterKind.CLOCK_DRIFT)
+    clock_params = tuple(p for p in parameters if p.kind in clock_kinds)
     true_clock = np.zeros((n_runs, len(clock_params)))
     err_sd = np.tile([mc.initial_position_error_m] * 3 + [mc.initial_velocity_error_m_s] * 3, n_sc)
     for i in range(n_runs):  # one generator per run: reproducible run by run
@@ -278,8 +293,14 @@ def draw_runs(
     true_parameters[:, is_bias] = true_bias[
         :, [p.terms[0].observable for p in parameters if p.kind is ParameterKind.BIAS]
     ]
-    true_parameters[:, ~is_bias] = true_clock
+    is_clock = np.array([par.kind in clock_kinds for par in parameters], dtype=bool)
+    true_parameters[:, is_clock] = true_clock
+    for p, par in enumerate(parameters):  # dynamic parameters (Cr): fixed in every run
+        if par.kind is ParameterKind.REFLECTIVITY:
+            true_parameters[:, p] = par.true_value
     est_cols = [p for p, par in enumerate(parameters) if par.role is ParameterRole.ESTIMATED]
+    # a-priori estimates of the parameters: 0 for biases and clocks, a Cr's model value
+    x0[:, n_dyn:] = [parameters[p].a_priori_value for p in est_cols]
     return dataclasses.replace(
         shared,
         y=y,

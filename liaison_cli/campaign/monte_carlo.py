@@ -189,8 +189,10 @@ def campaign_crlb(
 def filter_model(setup: CampaignSetup, inputs: CampaignInputs) -> FilterModel:
     """Return the model the campaign's filter assumes: its dynamics (``filter_dynamics``, by
     default the truth's: the paper has no dynamics error), the filter settings' substeps and
-    divergence threshold, and the process noise of ``inputs``."""
+    divergence threshold, and the process noise of ``inputs``; the kernel-row index of its Cr
+    (``reflectivity``) when it has one, which an estimated or considered Cr sets."""
     dynamics = setup.filter_dynamics
+    cr = dynamics.parameters.get("reflectivity")
     return FilterModel(
         model_id=dynamics.model_id,
         kernel_params=dynamics.kernel_params,
@@ -206,6 +208,7 @@ def filter_model(setup: CampaignSetup, inputs: CampaignInputs) -> FilterModel:
             if setup.filter.residual_edit_sigma is None
             else setup.filter.residual_edit_sigma
         ),
+        dynamic_parameter_index=-1 if cr is None else cr.index,
     )
 
 
@@ -229,6 +232,8 @@ def filter_problem(inputs: CampaignInputs) -> FilterProblem:
         b0=inputs.b0,
         truth=inputs.truth,
         true_parameters=inputs.true_params,
+        dynamic_estimated_index=inputs.dynamic_estimated_index,
+        dynamic_considered_index=inputs.dynamic_considered_index,
     )
 
 

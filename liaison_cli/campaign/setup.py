@@ -118,6 +118,10 @@ class FilterSettings:
     residual_edit_sigma: float | None = None
     bias_strategy: BiasStrategy = BiasStrategy.NEGLECTED
     clock_strategy: BiasStrategy = BiasStrategy.NEGLECTED  # for CampaignSetup.clocks
+    #: each spacecraft's Cr in the filter's ephemeris model (with SRP): neglected (the model's
+    #: value, fixed), estimated or considered about it with a-priori 1-sigma reflectivity_sigma
+    reflectivity_strategy: BiasStrategy = BiasStrategy.NEGLECTED
+    reflectivity_sigma: float = 0.1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -181,9 +185,10 @@ class CampaignSetup:
 
 
 def model_parameters(setup: CampaignSetup) -> tuple[Parameter, ...]:
-    """Return the campaign's realised measurement-model parameters in state order: the
-    observables' biases (those with a value or a sigma), then each clock's offset (if it has a
-    range to act on) and drift; their roles from the bias and clock strategies."""
+    """Return the campaign's realised measurement-model and dynamic parameters in state order:
+    the observables' biases (those with a value or a sigma), then each clock's offset (if it
+    has a range to act on) and drift, then each spacecraft's Cr when the filter estimates or
+    considers it; their roles from the bias, clock and reflectivity strategies."""
     fs = setup.filter
     out = []
 
@@ -220,7 +225,38 @@ def model_parameters(setup: CampaignSetup) -> tuple[Parameter, ...]:
             clock.drift_sigma_m_s, clock.drift_m_s, fs.clock_strategy, clock.realisation,
             [(j, 0.0, 1.0) if j in ranges else (j, 1.0, 0.0) for j in clock.observables],
         )  # fmt: skip
-    return tuple(out)
+    return tuple(out) + _reflectivity_parameters(setup)
+
+
+def _reflectivity_parameters(setup: CampaignSetup) -> tuple[Parameter, ...]:
+    """Each spacecraft's Cr as the filter's estimated or considered parameter (none when
+    neglected): a-priori value the filter model's Cr, true value the truth's (0 when the truth
+    has no SRP: Cr then moves nothing)."""
+    fs = setup.filter
+    if fs.reflectivity_strategy is BiasStrategy.NEGLECTED:
+        return ()
+    model = getattr(setup.filter_dynamics, "fleet", ())
+    truth = getattr(setup.truth_dynamics, "fleet", ())
+    truth_srp = getattr(setup.truth_dynamics, "solar_radiation_pressure", False)
+    if not (getattr(setup.filter_dynamics, "solar_radiation_pressure", False) and model):
+        raise InputError(
+            "an estimated or considered Cr needs a filter model with solar radiation pressure "
+            f"and every spacecraft's surface, got the {setup.filter_dynamics.model} model"
+        )
+    return tuple(
+        Parameter(
+            name=f"{name}.reflectivity",
+            kind=ParameterKind.REFLECTIVITY,
+            unit="1",
+            a_priori_sigma=fs.reflectivity_sigma,
+            true_value=truth[s].reflectivity if truth_srp and truth[s] is not None else 0.0,
+            role=fs.reflectivity_strategy.role,
+            terms=(),
+            spacecraft=s,
+            a_priori_value=model[s].reflectivity,
+        )
+        for s, name in enumerate(setup.spacecraft)
+    )
 
 
 def _is_range(obs: CampaignObservable) -> bool:

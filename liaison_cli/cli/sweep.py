@@ -463,13 +463,18 @@ def _comparison_table(
 
 
 def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview]):
-    """Per spacecraft: RMS position and velocity error, whole arc (after day), bias error."""
+    """Per spacecraft: RMS position and velocity error, whole arc (after day), and each
+    estimated parameter's RMS error after the day (a bias, a clock, a Cr)."""
     names: list[str] = []
     for result in results.values():
         names += [n for n in result.spacecraft if n not in names]
     table = console.make_table(
         f"sweep '{spec.name}': RMS error per spacecraft, whole arc ({_after_text(results)})",
-        ["case", *(f"{n}\n{q}" for n in names for q in ("position", "velocity")), "bias\nerror"],
+        [
+            "case",
+            *(f"{n}\n{q}" for n in names for q in ("position", "velocity")),
+            "parameter error\n(after day)",
+        ],
     )
     for c in selected:
         if c.name not in results:
@@ -485,7 +490,11 @@ def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview
                 continue
             cells.append(_cell(sc.position_rms_m, sc.position_rms_after_m, 1.0, "m"))
             cells.append(_cell(sc.velocity_rms_m_s, sc.velocity_rms_after_m_s, 1e3, "mm/s"))
-        bias = "\n".join(_fmt(v, 1.0, units.get(k, "")) for k, v in s.bias_error_rms.items())
+        bias = "\n".join(
+            f"{k.split('.')[0]} {k.rsplit('.', 1)[-1]} "
+            f"{_fmt(v, 1.0, units.get(k, '')).removesuffix(' 1')}"
+            for k, v in s.bias_error_rms.items()
+        )  # "LUMIO-LPF bias 1.2 m", "LUMIO reflectivity 0.0118" (a Cr's unit is 1)
         table.add_row(c.name, *cells, bias or "-")
     return table
 

@@ -136,8 +136,9 @@ class EphemerisSystem:
     The Dynamics protocol (dynamics/model.py): the frame is Earth-centred inertial with the
     ephemeris' axes (GCRF for the JPL DE files), which does not rotate
     (``frame_rate_rad_s = 0``); the model depends on time (``is_autonomous = False``); it has
-    no STM parameter columns yet (``parameters`` empty: Cr as an estimated parameter needs
-    ``da/dCr`` in the kernels' parameter dispatch).
+    with solar radiation pressure on, one STM parameter column: ``reflectivity`` (each
+    spacecraft's Cr, dimensionless; :func:`ephemeris_parameter_partials`), which the filter
+    estimates or considers (docs/design/filters.md, "Dynamic parameters").
     """
 
     ephemeris_name: str
@@ -163,8 +164,12 @@ class EphemerisSystem:
 
     @property
     def parameters(self) -> Mapping[str, DynamicParameter]:
-        """No STM parameter columns yet (the kernels have no ``da/dCr``)."""
-        return _NO_PARAMETERS
+        """``reflectivity`` (Cr, the first number of the spacecraft block) with solar radiation
+        pressure on; none without it (the acceleration does not depend on Cr then)."""
+        if not self.solar_radiation_pressure:
+            return _NO_PARAMETERS
+        index = MODEL_HEADER_SIZE + self.table.size
+        return MappingProxyType({"reflectivity": DynamicParameter(index=index, unit="1")})
 
     def body_position_m(self, body: Primary, t_s: np.ndarray | float) -> np.ndarray:
         """Return ``(*shape(t_s), 3)`` geocentric positions (m, ephemeris axes) of the Earth
@@ -535,6 +540,34 @@ def ephemeris_acceleration_partials(t, y, params, acc, dadr, dadv, with_partials
     """
     b = ephemeris_stage_bodies(t, params)
     ephemeris_acceleration_bodies(y, params, b, acc, dadr, dadv, with_partials)
+
+
+@numba.njit(cache=True)
+def ephemeris_parameter_partials(t, y, params, param_index, dadp):
+    """Fill ``dadp[:, c]`` (3, p) with ``d acc / d params[param_index[c]]`` (canonical units):
+    the one parameter is the spacecraft's Cr (``params[P_SPACECRAFT]``), whose partial is the
+    SRP acceleration per unit Cr, ``nu P0 AU^2 A / m (r - r_S) / rho^3`` (zero in full shadow
+    or with SRP off; tests/unit/dynamics/test_reflectivity_column.py checks it and the lanes'
+    column against central differences). Any other index gives NaN columns."""
+    o = int(params[P_SPACECRAFT])
+    L = params[P_LENGTH_M]
+    T = params[P_TIME_S]
+    cx = cy = cz = 0.0
+    if params[P_SRP] != 0.0:
+        mx, my, mz, sx, sy, sz = ephemeris_stage_bodies(t, params)
+        rx, ry, rz = y[0] * L, y[1] * L, y[2] * L
+        model = int(params[P_SHADOW])
+        nu = shadow_factor(rx, ry, rz, mx, my, mz, sx, sy, sz, model, params)
+        px, py, pz = rx - sx, ry - sy, rz - sz
+        rho2 = px * px + py * py + pz * pz
+        w = nu * params[P_SRP_1AU] * params[o + 1] / params[o + 2] / (rho2 * math.sqrt(rho2))
+        scale = T * T / L
+        cx, cy, cz = w * px * scale, w * py * scale, w * pz * scale
+    for c in range(param_index.shape[0]):
+        ok = param_index[c] == o
+        dadp[0, c] = cx if ok else np.nan
+        dadp[1, c] = cy if ok else np.nan
+        dadp[2, c] = cz if ok else np.nan
 
 
 @numba.njit(cache=True, inline="always")

@@ -16,7 +16,11 @@ from liaison_cli.dynamics.crtbp import (
     crtbp_acceleration_partials,
     crtbp_parameter_partials,
 )
-from liaison_cli.dynamics.ephemeris import EPHEMERIS_MODEL_ID, ephemeris_acceleration_partials
+from liaison_cli.dynamics.ephemeris import (
+    EPHEMERIS_MODEL_ID,
+    ephemeris_acceleration_partials,
+    ephemeris_parameter_partials,
+)
 
 
 @numba.njit(cache=True, inline="always")
@@ -36,5 +40,7 @@ def model_parameter_partials(model_id, t, y, params, param_index, dadp):
     parameter columns (only called when ``p > 0``)."""
     if model_id == CRTBP_MODEL_ID:
         crtbp_parameter_partials(t, y, params, param_index, dadp)
+    elif model_id == EPHEMERIS_MODEL_ID:
+        ephemeris_parameter_partials(t, y, params, param_index, dadp)
     else:
         dadp[:, :] = np.nan

@@ -43,7 +43,8 @@ _C = np.ascontiguousarray(_dop853.C[:_N_STAGES], dtype=np.float64)
 
 #: Trajectories that :func:`integrate_fixed_lanes` advances side by side (its SIMD width).
 LANES = 8
-_N_MAX = 42  # state + row-major STM
+_N_MAX = 48  # state + row-major STM + the Cr column (with_cr)
+_N_STM = 42  # state + row-major STM
 _LANE_IN = 0  # scratch layout: stage input, component-major (component i of lane l at i*LANES+l)
 _LANE_OUT = _N_MAX * LANES  # stage derivative, same layout
 _LANE_MU = 2 * _N_MAX * LANES  # the lanes' CRTBP mass ratios (copied from the parameter block)
@@ -55,7 +56,9 @@ _E_SRP, _E_KSRP = 6, 7  # SRP on (1.0) and P0 AU^2 Cr A / m
 _E_MX, _E_MY, _E_MZ, _E_SX, _E_SY, _E_SZ = 8, 9, 10, 11, 12, 13  # geocentric Moon, Sun (m)
 _E_NU, _E_GX, _E_GY, _E_GZ = 14, 15, 16, 17  # shadow factor and its gradient (1/m)
 _E_DADR = 18  # 9 entries, row-major
-_E_FIELDS = _E_DADR + 9
+_E_KUNIT = 27  # P0 AU^2 A / m: the SRP constant per unit Cr
+_E_DACR = 28  # 3 entries: d acc / d Cr, canonical units (the Cr column's forcing)
+_E_FIELDS = _E_DACR + 3
 _LANE_EPH = _LANE_ONE + 2 * _N_MAX + 3 + 9 + 9
 #: Length of the scratch array ``S`` of :func:`integrate_fixed_lanes`.
 LANE_SCRATCH_SIZE = _LANE_EPH + _E_FIELDS * LANES
@@ -201,6 +204,7 @@ def _ephemeris_lanes_setup(params, S):
         o = int(p[P_SPACECRAFT])
         S[_at(_E_SRP, lane)] = 1.0 if on else 0.0
         S[_at(_E_KSRP, lane)] = p[P_SRP_1AU] * p[o] * p[o + 1] / p[o + 2] if on else 0.0
+        S[_at(_E_KUNIT, lane)] = p[P_SRP_1AU] * p[o + 1] / p[o + 2] if on else 0.0
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -264,17 +268,20 @@ def _ephemeris_bodies_and_shadow(t, S, params, with_stm):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _ephemeris_derivatives_lanes(t, S, params, with_stm):
+def _ephemeris_derivatives_lanes(t, S, params, with_stm, with_cr):
     """The ephemeris' :func:`derivatives` for all lanes at the canonical time ``t``:
     ``S[_LANE_IN:]`` -> ``S[_LANE_OUT:]``, equal to it bit for bit: the arithmetic of
     ``ephemeris.ephemeris_acceleration_bodies`` and ``propagate._rates`` in the same order,
     lane-innermost so that the loops over lanes vectorise (``lit`` and ``grad`` select what the
-    scalar kernel's branches add)."""
+    scalar kernel's branches add). ``with_cr``: also the Cr column (components 42-47,
+    :func:`_cr_column_lanes`)."""
     _ephemeris_bodies_and_shadow(t, S, params, with_stm)
     if with_stm:  # the loops over lanes without a branch inside, so that they vectorise
         for lane in range(LANES):
             _ephemeris_lane(S, lane, True)
         _variational_lanes(S)
+        if with_cr:
+            _cr_column_lanes(S)
     else:
         for lane in range(LANES):
             _ephemeris_lane(S, lane, False)
@@ -323,6 +330,11 @@ def _ephemeris_lane(S, lane, partials):
         c = k / (rho2 * np.sqrt(rho2))
         D = D2 if lit else D
         tt = T * T
+        # d acc / d Cr: the SRP acceleration per unit Cr (ephemeris_parameter_partials)
+        w = nu * S[_at(_E_KUNIT, lane)] / (rho2 * np.sqrt(rho2)) * scale if lit else 0.0
+        S[_at(_E_DACR, lane)] = w * p0
+        S[_at(_E_DACR + 1, lane)] = w * p1
+        S[_at(_E_DACR + 2, lane)] = w * p2
         _store_dadr(S, lane, 0, D[0] + c * p0 * g0 if grad else D[0], tt)
         _store_dadr(S, lane, 1, D[1] + c * p0 * g1 if grad else D[1], tt)
         _store_dadr(S, lane, 2, D[2] + c * p0 * g2 if grad else D[2], tt)
@@ -377,6 +389,40 @@ def _variational_lanes(S):
             ) + (d22 * p2 + 0.0 * q2)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _cr_column_lanes(S):
+    """The Cr column ``psi = d x / d Cr`` (components 42-47 of each lane, canonical units):
+    ``d(psi)/dt = [[0, I], [da/dr, 0]] psi + [0; da/dCr]``, ``psi(t_0) = 0``, ``da/dr`` and
+    ``da/dCr`` from ``S`` (the one propagator's parameter column, ``propagate._rates``)."""
+    for lane in range(LANES):
+        d00, d01, d02 = S[_at(_E_DADR, lane)], S[_at(_E_DADR + 1, lane)], S[_at(_E_DADR + 2, lane)]
+        d10, d11, d12 = (
+            S[_at(_E_DADR + 3, lane)],
+            S[_at(_E_DADR + 4, lane)],
+            S[_at(_E_DADR + 5, lane)],
+        )
+        d20, d21, d22 = (
+            S[_at(_E_DADR + 6, lane)],
+            S[_at(_E_DADR + 7, lane)],
+            S[_at(_E_DADR + 8, lane)],
+        )
+        p0 = S[_LANE_IN + _N_STM * LANES + lane]
+        p1 = S[_LANE_IN + (_N_STM + 1) * LANES + lane]
+        p2 = S[_LANE_IN + (_N_STM + 2) * LANES + lane]
+        S[_LANE_OUT + _N_STM * LANES + lane] = S[_LANE_IN + (_N_STM + 3) * LANES + lane]
+        S[_LANE_OUT + (_N_STM + 1) * LANES + lane] = S[_LANE_IN + (_N_STM + 4) * LANES + lane]
+        S[_LANE_OUT + (_N_STM + 2) * LANES + lane] = S[_LANE_IN + (_N_STM + 5) * LANES + lane]
+        S[_LANE_OUT + (_N_STM + 3) * LANES + lane] = (
+            d00 * p0 + d01 * p1 + d02 * p2 + S[_at(_E_DACR, lane)]
+        )
+        S[_LANE_OUT + (_N_STM + 4) * LANES + lane] = (
+            d10 * p0 + d11 * p1 + d12 * p2 + S[_at(_E_DACR + 1, lane)]
+        )
+        S[_LANE_OUT + (_N_STM + 5) * LANES + lane] = (
+            d20 * p0 + d21 * p1 + d22 * p2 + S[_at(_E_DACR + 2, lane)]
+        )
+
+
 @numba.njit(cache=True)
 def _derivatives_lanes_one_by_one(model_id, t, S, params, with_stm):
     """Any model's :func:`derivatives` for all lanes, one lane at a time (no SIMD), lane ``l``
@@ -397,30 +443,38 @@ def _derivatives_lanes_one_by_one(model_id, t, S, params, with_stm):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _lanes_stage(model_id, t, S, params, with_stm, K, s, nw):
+def _lanes_stage(model_id, t, S, params, with_stm, with_cr, K, s, nw):
     """``K[s] = f(t, S[_LANE_IN:])`` for all lanes: the lanes version of the dispatch point
-    :func:`model_acceleration` (a model without a lanes kernel goes lane by lane)."""
+    :func:`model_acceleration` (a model without a lanes kernel goes lane by lane; a model
+    without Cr keeps a zero Cr column)."""
     if model_id == CRTBP_MODEL_ID:
         if s == 0:  # a step's first stage: stage the lanes' mass ratios in S
             for lane in range(LANES):
                 S[_LANE_MU + lane] = params[lane, 0]
         _crtbp_derivatives_lanes(S, with_stm)
     elif model_id == EPHEMERIS_MODEL_ID:
-        _ephemeris_derivatives_lanes(t, S, params, with_stm)
+        _ephemeris_derivatives_lanes(t, S, params, with_stm, with_cr)
     else:
         _derivatives_lanes_one_by_one(model_id, t, S, params, with_stm)
+    if with_cr and model_id != EPHEMERIS_MODEL_ID:
+        for m in range(_N_STM * LANES, _N_MAX * LANES):
+            S[_LANE_OUT + m] = 0.0
     for m in range(nw):
         K[s, m] = S[_LANE_OUT + m]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, K, S):
+def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, with_cr, K, S):
     """:func:`~liaison_cli.dynamics.propagate.integrate_fixed` for ``LANES`` trajectories at
     once, equal to it to rounding.
 
-    ``y`` (``n * LANES``, ``n`` = 42 with the STM, 6 without) holds the lanes component-major:
+    ``y`` (``n * LANES``, ``n`` = 42 with the STM, 48 with the STM and the Cr column
+    (``with_cr``, which needs ``with_stm``), 6 with neither) holds the lanes component-major:
     component ``i`` of lane ``l`` at ``y[i * LANES + l]``; it is advanced in place from ``t0`` to
-    ``t1`` in ``n_steps`` equal DOP853 steps. ``K`` is ``(13, n * LANES)`` workspace and ``S``
+    ``t1`` in ``n_steps`` equal DOP853 steps: components 0-5 the state, 6-41 the row-major
+    6 x 6 STM, 42-47 the Cr column ``d x / d Cr`` (the ephemeris' SRP coefficient, row
+    ``params[l, params[l, P_SPACECRAFT]]``; zero for a model without one; start it at 0).
+    ``K`` is ``(13, n * LANES)`` workspace and ``S``
     ``(LANE_SCRATCH_SIZE,)``. Lanes are independent: fill unused ones with any finite state.
     ``params`` ``(LANES, p)`` holds each lane's model parameters (the model's
     ``kernel_params``, one row per trajectory: the ephemeris' rows differ in the spacecraft's
@@ -433,7 +487,7 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, K, S):
     (tests/unit/estimation/test_batch_filter_speed_equivalence.py). Each step evaluates its first
     stage afresh (no first-same-as-last reuse), so a single step costs 12 evaluations, not 13.
     """
-    nw = (_N_MAX if with_stm else 6) * LANES
+    nw = (_N_MAX if with_cr else _N_STM if with_stm else 6) * LANES
     h = (t1 - t0) / n_steps
     t = t0
     if model_id == EPHEMERIS_MODEL_ID:
@@ -441,9 +495,9 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, K, S):
     for _ in range(n_steps):
         for m in range(nw):
             S[_LANE_IN + m] = y[m]
-        _lanes_stage(model_id, t, S, params, with_stm, K, 0, nw)
+        _lanes_stage(model_id, t, S, params, with_stm, with_cr, K, 0, nw)
         for s in range(1, _N_STAGES):
             _stage_sum(S, y, K, h, s, nw)
-            _lanes_stage(model_id, t + _C[s] * h, S, params, with_stm, K, s, nw)
+            _lanes_stage(model_id, t + _C[s] * h, S, params, with_stm, with_cr, K, s, nw)
         _stage_sum(y, y, K, h, _N_STAGES, nw)
         t += h

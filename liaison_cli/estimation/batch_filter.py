@@ -33,6 +33,7 @@ from liaison_cli.estimation.parameters import parameter_terms
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
 from liaison_cli.estimation.status import RunStatus
+from liaison_cli.estimation.time_update import block_time_update, dynamic_parameter_update
 from liaison_cli.measurements import kernels as measurement_kernels
 
 #: Observable kinds of the kernel: the codes of measurements/kernels.py, which
@@ -54,68 +55,6 @@ RUN_LANES = 4
 UPDATE_DONE = 0
 UPDATE_REFUSED = 1
 UPDATE_EDITED = 2
-
-
-@numba.njit(cache=True)
-def _time_update(P, C, Phi, n_sc, T, V):
-    """``P <- Phi P Phi^T`` and ``C <- Phi C`` for the block-diagonal ``Phi`` (n_sc, 6, 6); the
-    parameters' rows are unchanged. Upper triangle of P computed, then mirrored. ``T`` (6, 6)
-    and ``V`` (6,) workspace. (Rows of Phi and T are read into locals once: no reloading
-    after every store, which the compiler cannot rule out aliasing with.)"""
-    n = P.shape[0]
-    q = C.shape[1]
-    n_dyn = 6 * n_sc
-    for s in range(n_sc):
-        o = 6 * s
-        for s2 in range(s, n_sc):
-            o2 = 6 * s2
-            # T = Phi_s P[s block, s2 block]
-            for i in range(6):
-                f0, f1, f2 = Phi[s, i, 0], Phi[s, i, 1], Phi[s, i, 2]
-                f3, f4, f5 = Phi[s, i, 3], Phi[s, i, 4], Phi[s, i, 5]
-                for j in range(6):
-                    c = o2 + j
-                    T[i, j] = (
-                        f0 * P[o, c]
-                        + f1 * P[o + 1, c]
-                        + f2 * P[o + 2, c]
-                        + f3 * P[o + 3, c]
-                        + f4 * P[o + 4, c]
-                        + f5 * P[o + 5, c]
-                    )
-            # P[s block, s2 block] = T Phi_s2^T (upper triangle only on the diagonal block)
-            for i in range(6):
-                t0, t1, t2 = T[i, 0], T[i, 1], T[i, 2]
-                t3, t4, t5 = T[i, 3], T[i, 4], T[i, 5]
-                for j in range(i if s2 == s else 0, 6):
-                    P[o + i, o2 + j] = (
-                        t0 * Phi[s2, j, 0]
-                        + t1 * Phi[s2, j, 1]
-                        + t2 * Phi[s2, j, 2]
-                        + t3 * Phi[s2, j, 3]
-                        + t4 * Phi[s2, j, 4]
-                        + t5 * Phi[s2, j, 5]
-                    )
-        # parameter columns of P and all columns of C: rows of block s times Phi_s
-        for j in range(n_dyn, n):
-            for i in range(6):
-                v = 0.0
-                for m in range(6):
-                    v += Phi[s, i, m] * P[o + m, j]
-                V[i] = v
-            for i in range(6):
-                P[o + i, j] = V[i]
-        for j in range(q):
-            for i in range(6):
-                v = 0.0
-                for m in range(6):
-                    v += Phi[s, i, m] * C[o + m, j]
-                V[i] = v
-            for i in range(6):
-                C[o + i, j] = V[i]
-    for i in range(n):
-        for j in range(i + 1, n):
-            P[j, i] = P[i, j]
 
 
 @numba.njit(cache=True)
@@ -299,19 +238,25 @@ def _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch):
 
 
 @numba.njit(**_STEP)
-def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
+def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
     """Propagate every active run's spacecraft estimates from ``t0`` to ``t1`` (nondimensional
-    times) and write their SI STMs, (run, spacecraft) pairs side by side in the propagator's
-    lanes.
+    times) and write their SI STMs (and Cr columns), (run, spacecraft) pairs side by side in
+    the propagator's lanes.
 
-    ``dynamics = (model_id, params, n_sub, scale, ratio)``: ``params`` (nr, n_sc, p) the
-    model parameters of each (run, spacecraft) trajectory of the group, ``scale`` (6,) the SI
-    size of one nondimensional unit of each state component, ``ratio`` (6, 6) ``scale[i] /
-    scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place; ``Phi`` (nr, n_sc, 6,
-    6) out; ``active`` (nr,); ``truth[0, k - 1]`` (SI) and the parameters of the group's first
-    trajectory start an idle lane (any finite state will do); ``lanes = (Y, Kst, S, PL)`` the
-    lanes' workspace, ``PL`` (n_batches, LANES, p) the passes' rows, filled once (``k == 1``;
-    a stopped run's lane keeps its row): an ephemeris row holds its table, 620 numbers.
+    ``dynamics = (model_id, params, n_sub, scale, ratio, slot, estimated, considered, b0)``:
+    ``slot`` the index in a parameter row of the dynamic parameter (Cr; -1: none),
+    ``estimated`` and ``considered`` (n_sc,) each spacecraft's estimated (state index) or
+    considered (index into ``b0``, its value) Cr, -1: none; a lane of a spacecraft with one
+    propagates with its current estimate (or consider value) and integrates its column into
+    ``Psi`` (nr, n_sc, 6), SI per unit Cr (only when some spacecraft has one). ``params``
+    (nr, n_sc, p) the model parameters of each (run, spacecraft) trajectory of the group,
+    ``scale`` (6,) the SI size of one nondimensional unit of each state component, ``ratio``
+    (6, 6) ``scale[i] / scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place;
+    ``Phi`` (nr, n_sc, 6, 6) out; ``active`` (nr,); ``truth[0, k - 1]`` (SI) and the
+    parameters of the group's first trajectory start an idle lane (any finite state will
+    do); ``lanes = (Y, Kst, S, PL)`` the lanes' workspace, ``PL`` (n_batches, LANES, p) the
+    passes' rows, filled once (``k == 1``; a stopped run's lane keeps its row; a Cr parameter
+    rewrites its entry every step): an ephemeris row holds its table, 620 numbers.
     """
     model_id, params, n_sub, scale, ratio = (
         dynamics[0],
@@ -320,8 +265,12 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
         dynamics[3],
         dynamics[4],
     )  # indexing, not unpacking: see _update_runs
+    slot, cr_est, cr_con, b0 = dynamics[5], dynamics[6], dynamics[7], dynamics[8]
     Y, Kst, S, PL = lanes[0], lanes[1], lanes[2], lanes[3]
     n_sc = Phi.shape[1]
+    with_cr = False
+    for s in range(n_sc):
+        with_cr = with_cr or cr_est[s] >= 0 or cr_con[s] >= 0
     n_par = params.shape[2]
     n_traj = xs.shape[0] * n_sc
     n_batches = (n_traj + LANES - 1) // LANES
@@ -345,7 +294,14 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
                 Y[(6 + i) * LANES + lane] = 0.0
             for i in range(6):
                 Y[(6 + 7 * i) * LANES + lane] = 1.0
-        integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, Kst, S)
+            if with_cr:
+                for i in range(6):
+                    Y[(42 + i) * LANES + lane] = 0.0
+                if use and cr_est[s] >= 0:
+                    PL[bt, lane, slot] = xs[rr, cr_est[s]]
+                elif use and cr_con[s] >= 0:
+                    PL[bt, lane, slot] = b0[cr_con[s]]
+        integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, with_cr, Kst, S)
         for lane in range(LANES):
             qq = bt * LANES + lane
             if qq >= n_traj:
@@ -358,6 +314,8 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes):
                 xs[rr, 6 * s + i] = Y[i * LANES + lane] * scale[i]
                 for j in range(6):
                     Phi[rr, s, i, j] = Y[(6 + 6 * i + j) * LANES + lane] * ratio[i, j]
+                if with_cr:
+                    Psi[rr, s, i] = Y[(42 + i) * LANES + lane] * scale[i]
 
 
 @numba.njit(**_STEP)
@@ -368,22 +326,25 @@ def _update_runs(
     Returns the number of runs failed.
 
     Per run: a propagated estimate not finite fails the run (``STATUS_INTEGRATION_FAILED``);
-    else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (:func:`_time_update`, then
+    else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (estimation/time_update.py's
+    ``block_time_update`` and ``dynamic_parameter_update``, then
     :func:`~liaison_cli.estimation.process_noise.add_process_noise`), then the measurements one
     scalar at a time; one that :func:`_measurement_update` refuses fails the run
     (``STATUS_DIVERGED``) there, the rest of its epoch left as it was; one it edits out
     (beyond ``limits[1]`` sigmas) keeps its pre-fit residual with a NaN NIS, and the run goes
     on (``limits`` (2,): the divergence and editing thresholds, sigmas of the innovation).
 
-    ``group = (xs, Ps, Cs, Phi, active)``: the group's estimates (nr, n), covariances (nr, n,
-    n), cross-covariances (nr, n, q), STMs (nr, n_sc, 6, 6) and active flags (nr,); ``Qs``
+    ``group = (xs, Ps, Cs, Phi, active, Psi)``: the group's estimates (nr, n), covariances (nr,
+    n, n), cross-covariances (nr, n, q), STMs (nr, n_sc, 6, 6), active flags (nr,) and Cr
+    columns (nr, n_sc, 6; :func:`_propagate_group`); ``Qs``
     (n_sc, 3) of :func:`~liaison_cli.estimation.process_noise.process_noise_terms`; ``book =
     (status, fail_epoch)`` the outputs' (R,); ``B`` (q, q), ``b0`` (q,) the consider
     covariance and a-priori values; ``data = (y, sigma, resid, nis)``: the problem's
     measurements (R, K, m) (NaN: none) and noise sigmas (K, m), units of each observable, and
     the outputs' pre-fit residuals and their normalised squares (R, K, m), written at ``[r, k -
     1]`` (NaN where no measurement); ``links = (initiator, transponder, kind, est_idx,
-    est_coef, con_idx, con_coef)`` the observables (FilterProblem); ``dt_ref`` s since the
+    est_coef, con_idx, con_coef, cr_est, cr_con)`` the observables and the spacecraft's
+    dynamic parameters (FilterProblem); ``dt_ref`` s since the
     a-priori epoch; ``frame_rate_rad_s`` the rotation rate of the estimates' frame (the
     light-time range, :func:`_measurement_partial`); ``work = (hidx, hval, cidx, cval, u, Kg,
     hC, T, V)`` workspace.
@@ -411,7 +372,8 @@ def _update_runs(
             _fail_run(status, fail_epoch, active, r, rr, k, STATUS_INTEGRATION_FAILED)
             n_failed += 1
             continue
-        _time_update(P, C, Phi[rr], n_sc, T, V)
+        block_time_update(P, C, Phi[rr], n_sc, T, V)
+        dynamic_parameter_update(P, C, B, group[5][rr], links[7], links[8], u)
         add_process_noise(P, Qs)
         for jo in range(y.shape[2]):
             meas = y[r, k - 1, jo]
@@ -553,6 +515,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
     x0, P0, C0 = problem.x0, problem.P0, problem.C0
     B, b0, truth = problem.B, problem.b0, problem.truth
     true_params = problem.true_parameters
+    slot = model.dynamic_parameter_index
+    cr_est, cr_con = problem.dynamic_estimated_index, problem.dynamic_considered_index
     err, sig, resid = outputs.errors, outputs.sigmas, outputs.residuals
     nis, nees = outputs.nis, outputs.nees
     status, fail_epoch = outputs.status, outputs.fail_epoch
@@ -580,13 +544,14 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         Ps = np.empty((nr, n, n))
         Cs = np.empty((nr, n, q))
         Phi = np.empty((nr, n_sc, 6, 6))
+        Psi = np.zeros((nr, n_sc, 6))
         active = np.ones(nr, dtype=np.bool_)
-        group = (xs, Ps, Cs, Phi, active)
+        group = (xs, Ps, Cs, Phi, active, Psi)
         book = (status, fail_epoch)
-        dynamics = (model_id, params[r0 : r0 + nr], n_sub, scale, ratio)
+        dynamics = (model_id, params[r0 : r0 + nr], n_sub, scale, ratio, slot, cr_est, cr_con, b0)
         lanes = (
-            np.empty(42 * LANES),
-            np.empty((13, 42 * LANES)),
+            np.empty(48 * LANES),
+            np.empty((13, 48 * LANES)),
             np.zeros(LANE_SCRATCH_SIZE),
             np.empty(((nr * n_sc + LANES - 1) // LANES, LANES, params.shape[2])),
         )
@@ -594,7 +559,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         Qs = np.empty((n_sc, 3))
         V = np.empty(6)
         data = (y, sigma, resid, nis)
-        links = (initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef)
+        links = (initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef, cr_est, cr_con)
         hidx = np.empty(_H_DYN + est_idx.shape[1], dtype=np.int64)
         hval = np.empty(_H_DYN + est_idx.shape[1])
         cidx = np.empty(con_idx.shape[1], dtype=np.int64)
@@ -608,7 +573,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
             if k > 0:
                 t0 = t_s[k - 1] / time_s  # nondimensional
                 t1 = t_s[k] / time_s
-                _propagate_group(dynamics, t0, t1, xs, Phi, active, truth, k, lanes)
+                _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes)
                 process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
                 dt_ref = t_s[k] - t_s[0]
                 n_active -= _update_runs(
@@ -651,6 +616,7 @@ class _KernelModel(NamedTuple):
     q_value: np.ndarray
     divergence_sigma: float
     edit_sigma: float
+    dynamic_parameter_index: int
 
 
 #: :class:`FilterProblem` as the kernel takes it: a namedtuple (which numba unboxes) of its
@@ -667,12 +633,19 @@ _KernelOutputs = NamedTuple(
 def _kernel_arguments(
     model: FilterModel, problem: FilterProblem, outputs: FilterOutputs
 ) -> tuple[_KernelModel, _KernelProblem, _KernelOutputs]:
-    """The one place the typed records become the kernel's plain arrays and numbers."""
+    """The one place the typed records become the kernel's plain arrays and numbers.
+
+    Every array reaches the kernel C-contiguous and writeable (copied if not: a slice, a
+    Fortran-ordered fancy index, a read-only broadcast view): numba compiles one machine-code
+    version per layout, so any other layout would cost a second compile of the kernel (about
+    a minute) for the same numbers. Outputs that needed a copy are copied back by
+    :func:`run_filter`.
+    """
     est_idx, est_coef = parameter_terms(problem.estimated_index, problem.estimated_coef)
     con_idx, con_coef = parameter_terms(problem.considered_index, problem.considered_coef)
     kernel_model = _KernelModel(
         model_id=int(model.model_id),
-        params=model.trajectory_params(problem.n_runs, problem.truth.shape[0]),
+        params=_kernel_array(model.trajectory_params(problem.n_runs, problem.truth.shape[0])),
         frame_rate_rad_s=float(model.frame_rate_rad_s),
         length_m=float(model.length_unit_m),
         time_s=float(model.time_unit_s),
@@ -681,9 +654,16 @@ def _kernel_arguments(
         q_value=np.asarray(model.process_noise, dtype=float),
         divergence_sigma=float(model.residual_limit_sigma),
         edit_sigma=float(model.residual_edit_sigma),
+        dynamic_parameter_index=int(model.dynamic_parameter_index),
     )
     fields = {name: getattr(problem, name) for name in _KernelProblem._fields}
-    for name in ("initiator", "transponder", "observable_kind"):
+    for name in (
+        "initiator",
+        "transponder",
+        "observable_kind",
+        "dynamic_estimated_index",
+        "dynamic_considered_index",
+    ):
         fields[name] = np.asarray(fields[name], dtype=np.int64)
     fields.update(
         estimated_index=est_idx,
@@ -691,8 +671,16 @@ def _kernel_arguments(
         considered_index=con_idx,
         considered_coef=con_coef,
     )
-    kernel_outputs = _KernelOutputs(**{f: getattr(outputs, f) for f in _KernelOutputs._fields})
+    fields = {name: _kernel_array(value) for name, value in fields.items()}
+    kernel_outputs = _KernelOutputs(
+        **{f: _kernel_array(getattr(outputs, f)) for f in _KernelOutputs._fields}
+    )
     return kernel_model, _KernelProblem(**fields), kernel_outputs
+
+
+def _kernel_array(a: np.ndarray) -> np.ndarray:
+    """``a`` itself when C-contiguous and writeable, else a C-contiguous writeable copy."""
+    return np.require(a, requirements=("C_CONTIGUOUS", "WRITEABLE"))
 
 
 def run_filter(
@@ -743,7 +731,14 @@ def run_filter(
         )
     if problem.n_runs == 0:
         return
+    kernel_model, kernel_problem, kernel_outputs = _kernel_arguments(model, problem, outputs)
     _run_filter_kernel(
-        *_kernel_arguments(model, problem, outputs),
+        kernel_model,
+        kernel_problem,
+        kernel_outputs,
         numba.get_num_threads() if n_threads is None else int(n_threads),
     )
+    for name in _KernelOutputs._fields:  # the outputs the kernel wrote into a copy of
+        given, written = getattr(outputs, name), getattr(kernel_outputs, name)
+        if written is not given:
+            given[...] = written

@@ -1,5 +1,6 @@
-"""Constant parameters of the measurement model (a bias, a clock offset or drift) and how the
-filter treats each: estimated (in the state), considered (Schmidt-Kalman) or neglected.
+"""Constant parameters of the measurement model (a bias, a clock offset or drift) and of the
+dynamics (a spacecraft's SRP coefficient Cr), and how the filter treats each: estimated (in
+the state), considered (Schmidt-Kalman) or neglected.
 
 A parameter enters observables through its measurement terms: term ``(j, c0, c1)`` adds
 ``(c0 + c1 t) p`` to observable ``j`` (``t`` s since the a-priori epoch), so ``c0 + c1 t`` is
@@ -33,6 +34,7 @@ class ParameterKind(enum.Enum):
     BIAS = "bias"  # an observable's constant bias: 1 on that observable
     CLOCK_OFFSET = "clock_offset"  # c dt_0: 1 on the link's ranges
     CLOCK_DRIFT = "clock_drift"  # c d(dt)/dt: t on the link's ranges, 1 on its range-rates
+    REFLECTIVITY = "reflectivity"  # a spacecraft's Cr: no measurement term, an STM column
 
 
 class MeasurementTerm(NamedTuple):
@@ -64,6 +66,11 @@ class Parameter:
         The observables it enters and its partials there.
     drawn_per_run : bool
         True: each run draws its true value from ``N(true_value, a_priori_sigma^2)``.
+    spacecraft : int
+        A dynamic parameter's spacecraft (index in the scenario; -1 for a measurement
+        parameter).
+    a_priori_value : float
+        The filter's a-priori value (0 for a bias or clock; a Cr's: the filter model's Cr).
     """
 
     name: str
@@ -74,6 +81,8 @@ class Parameter:
     role: ParameterRole
     terms: tuple[MeasurementTerm, ...]
     drawn_per_run: bool = False
+    spacecraft: int = -1
+    a_priori_value: float = 0.0
 
 
 def parameter_partials(parameters: tuple[Parameter, ...], m: int, t_s: np.ndarray) -> np.ndarray:

@@ -50,6 +50,11 @@ class FilterModel:
         within ``residual_limit_sigma``) is rejected, the measurement not used and the run
         going on; its residual is kept and its NIS is NaN (FilterOutputs). ``inf`` (the
         default): no editing.
+    dynamic_parameter_index : int
+        The index in each ``kernel_params`` row of the model's dynamic parameter (the
+        ephemeris' Cr: ``Dynamics.parameters["reflectivity"].index``) that a spacecraft's
+        estimated or considered Cr sets (FilterProblem.dynamic_estimated_index); -1 (the
+        default): the model has none.
     """
 
     model_id: int
@@ -62,6 +67,7 @@ class FilterModel:
     process_noise: np.ndarray
     residual_limit_sigma: float
     residual_edit_sigma: float = float("inf")
+    dynamic_parameter_index: int = -1
 
     def __post_init__(self) -> None:
         if not (self.length_unit_m > 0.0 and self.time_unit_s > 0.0):
@@ -112,6 +118,15 @@ class FilterModel:
             raise InputError(
                 f"kernel_params has shape {params}, expected (p,) or ({n_sc}, p): one row per "
                 "spacecraft"
+            )
+        uses = np.any(problem.dynamic_estimated_index >= 0) or np.any(
+            problem.dynamic_considered_index >= 0
+        )
+        if uses and not 0 <= self.dynamic_parameter_index < params[-1]:
+            raise InputError(
+                "the problem estimates or considers a dynamic parameter (Cr) but the filter's "
+                f"model has none (dynamic_parameter_index {self.dynamic_parameter_index}, "
+                f"{params[-1]} kernel parameters)"
             )
         if np.shape(self.process_noise) != (n_sc,):
             raise InputError(
@@ -164,6 +179,13 @@ class FilterProblem:
         ``(n_sc, K+1, 6)`` true states at ``t_s`` (m, m/s), for the errors.
     true_parameters : np.ndarray
         ``(R, p)`` true values of the estimated parameters, for their errors.
+    dynamic_estimated_index, dynamic_considered_index : np.ndarray
+        ``(n_sc,)`` int64: the state index of each spacecraft's estimated dynamic parameter
+        (its Cr, FilterModel.dynamic_parameter_index; in ``[6 n_sc, n)``), or the index into
+        the consider vector of its considered one (``b0`` its value); -1: none (None, the
+        default: none for any spacecraft). A spacecraft has at most one of the two; its
+        propagation uses the current estimate (or ``b0``), and the time update carries the
+        parameter's STM column (estimation/time_update.py).
     """
 
     t_s: np.ndarray
@@ -183,9 +205,15 @@ class FilterProblem:
     b0: np.ndarray
     truth: np.ndarray
     true_parameters: np.ndarray
+    dynamic_estimated_index: np.ndarray | None = None
+    dynamic_considered_index: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n_sc = self.truth.shape[0] if np.ndim(self.truth) == 3 else 0
+        for name in ("dynamic_estimated_index", "dynamic_considered_index"):
+            given = getattr(self, name)
+            value = np.full(n_sc, -1, dtype=np.int64) if given is None else np.asarray(given)
+            object.__setattr__(self, name, value.astype(np.int64, copy=False))
         K = np.shape(self.t_s)[0] - 1 if np.ndim(self.t_s) == 1 else -1
         R, n, m, q = self.n_runs, self.n_states, self.n_observables, self.n_considered
         E, Ec = np.shape(self.estimated_index)[-1:], np.shape(self.considered_index)[-1:]
@@ -207,6 +235,8 @@ class FilterProblem:
             "B": (q, q),
             "b0": (q,),
             "true_parameters": (R, n - 6 * n_sc),
+            "dynamic_estimated_index": (n_sc,),
+            "dynamic_considered_index": (n_sc,),
         }
         if K < 0 or n_sc < 1 or n < 6 * n_sc or len(E) != 1 or len(Ec) != 1:
             raise InputError(
@@ -228,7 +258,18 @@ class FilterProblem:
                 raise InputError(
                     f"filter problem: {name} indexes {n_sc} spacecraft, got {ends.tolist()}"
                 )
-        for name, lo, hi in (("estimated_index", 6 * n_sc, n), ("considered_index", 0, q)):
+        both = (self.dynamic_estimated_index >= 0) & (self.dynamic_considered_index >= 0)
+        if np.any(both):
+            raise InputError(
+                "filter problem: a spacecraft's dynamic parameter is either estimated or "
+                f"considered, spacecraft {np.flatnonzero(both).tolist()} have both"
+            )
+        for name, lo, hi in (
+            ("estimated_index", 6 * n_sc, n),
+            ("considered_index", 0, q),
+            ("dynamic_estimated_index", 6 * n_sc, n),
+            ("dynamic_considered_index", 0, q),
+        ):
             idx = np.asarray(getattr(self, name))
             used = idx[idx >= 0]
             if np.any(idx < -1) or np.any((used < lo) | (used >= hi)):

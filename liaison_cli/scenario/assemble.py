@@ -49,12 +49,7 @@ from liaison_cli.measurements.error_models import (
 from liaison_cli.measurements.link_budget import LinkLeg
 from liaison_cli.measurements.link_model import Crosslink
 from liaison_cli.measurements.simulate import Observable, ObservableSpec
-from liaison_cli.scenario.assemble_ephemeris import (
-    build_ephemeris,
-    filter_dynamics,
-    model_record,
-    resolve_ephemeris_state,
-)
+from liaison_cli.scenario import assemble_ephemeris as eph
 from liaison_cli.scenario.link_checks import grid_issues, noise_issues
 from liaison_cli.scenario.model import (
     HaloState,
@@ -80,7 +75,7 @@ def _build_crtbp(scenario: Scenario) -> CrtbpSystem:
 #: ``dynamics.model`` -> constructor of the dynamics object (from the scenario: the ephemeris
 #: model needs its epoch, arc and spacecraft surfaces).
 DYNAMICS_BUILDERS: Mapping[str, Callable[[Scenario], Dynamics]] = MappingProxyType(
-    {"crtbp": _build_crtbp, "ephemeris": build_ephemeris}
+    {"crtbp": _build_crtbp, "ephemeris": eph.build_ephemeris}
 )
 
 #: ``dynamics.system`` -> preset whose constants a scenario starts from.
@@ -286,7 +281,7 @@ def _resolve(
     halo_period_s = None
     if system.model == "ephemeris":
         index = [sc.name for sc in scenario.spacecraft].index(name)
-        state_si = resolve_ephemeris_state(source, system, scenario, path, halos, index)
+        state_si = eph.resolve_ephemeris_state(source, system, scenario, path, halos, index)
         state_nd = system.units.state_from_si(state_si)
         state_nd.setflags(write=False)
         return ResolvedSpacecraft(name=name, state_rot_nd=state_nd, jacobi=math.nan, source=source)
@@ -372,7 +367,7 @@ def resolved_parameters(scenario: Scenario, simulation: Simulation) -> dict[str,
             "model": scenario.dynamics.model,
             "name": system.name,
             "frame": system.frame.value,
-            **model_record(system),
+            **eph.model_record(system),
             "length_unit_m": units.length_m,
             "time_unit_s": units.time_s,
             "velocity_unit_m_s": units.velocity_m_s,
@@ -534,6 +529,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
             residual_edit_sigma=f.residual_edit_sigma,
             bias_strategy=strategy,
             clock_strategy=clock_strategy,
+            **eph.reflectivity_settings(scenario),
         ),
         monte_carlo=MonteCarloSettings(
             n_runs=mc.runs,
@@ -543,7 +539,7 @@ def assemble_campaign(scenario: Scenario) -> tuple[CampaignSetup, float]:
         ),
         after_day=after_day,
         requirement=requirement,
-        filter_dynamics=filter_dynamics(scenario, dynamics),
+        filter_dynamics=eph.filter_dynamics(scenario, dynamics),
     )
     issues = campaign_issues(scenario, setup) + noise_issues(scenario, simulation)
     if issues:

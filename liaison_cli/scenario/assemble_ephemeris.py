@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from liaison_cli.campaign.setup import BiasStrategy
 from liaison_cli.dynamics.ephemeris import EphemerisSystem, SpacecraftSurface
 from liaison_cli.dynamics.model import Dynamics
 from liaison_cli.errors import EphemerisError, LiaisonError, ScenarioError
@@ -111,6 +112,8 @@ def filter_dynamics(scenario: Scenario, truth: Dynamics) -> Dynamics | None:
                 )
             ]
         )
+    if not given.keys() - _CR_KEYS:  # only how Cr is treated: the truth's model
+        return None
     fleet = truth.fleet
     if "reflectivity_scale" in given:
         k = float(given["reflectivity_scale"])
@@ -133,6 +136,43 @@ def filter_dynamics(scenario: Scenario, truth: Dynamics) -> Dynamics | None:
     return dataclasses.replace(
         truth, solar_radiation_pressure=srp, shadow=given.get("shadow", truth.shadow), fleet=fleet
     )
+
+
+_CR_KEYS = {"reflectivity_strategy", "sigma_reflectivity"}
+#: ``filter.dynamics.sigma_reflectivity`` by default (not from the paper: our choice, about a
+#: tenth of a typical Cr; docs/design/filters.md, "Dynamic parameters").
+DEFAULT_SIGMA_REFLECTIVITY = 0.1
+
+
+def reflectivity_settings(scenario: Scenario) -> dict[str, Any]:
+    """``FilterSettings``' ``reflectivity_strategy`` and ``reflectivity_sigma`` from
+    ``filter.dynamics`` (neglected, 0.1 by default).
+
+    Raises
+    ------
+    ScenarioError
+        At ``filter.dynamics.reflectivity_strategy`` for an estimated or considered Cr without
+        the ephemeris model or with the filter's SRP off.
+    """
+    given = dict(scenario.campaign.filter.dynamics_overrides)
+    strategy = BiasStrategy(given.get("reflectivity_strategy", "neglected"))
+    truth_srp = getattr(scenario.dynamics, "solar_radiation_pressure", False)
+    srp = given.get("solar_radiation_pressure", truth_srp)
+    if strategy is not BiasStrategy.NEGLECTED and not (
+        scenario.dynamics.model == "ephemeris" and srp
+    ):
+        got = (
+            f"dynamics.model: {scenario.dynamics.model}"
+            if scenario.dynamics.model != "ephemeris"
+            else "solar_radiation_pressure: false in the filter's model"
+        )
+        key = "filter.dynamics.reflectivity_strategy"
+        expected = "a filter model with solar radiation pressure (Cr acts only through it)"
+        raise ScenarioError([scenario.issue(key, expected, got)])
+    return {
+        "reflectivity_strategy": strategy,
+        "reflectivity_sigma": float(given.get("sigma_reflectivity", DEFAULT_SIGMA_REFLECTIVITY)),
+    }
 
 
 def model_record(system: Dynamics) -> dict[str, Any]:

@@ -31,7 +31,15 @@ BODIES = ("earth", "moon", "sun")
 #: to a spacecraft's optional keys).
 SURFACE_KEYS = ("mass_kg", "srp_area_m2", "reflectivity")
 #: The keys of ``filter.dynamics`` (campaign_reader.py): how the filter's model may differ.
-FILTER_DYNAMICS_KEYS = ("solar_radiation_pressure", "shadow", "reflectivity_scale")
+FILTER_DYNAMICS_KEYS = (
+    "solar_radiation_pressure",
+    "shadow",
+    "reflectivity_scale",
+    "reflectivity_strategy",
+    "sigma_reflectivity",
+)
+#: ``filter.dynamics.reflectivity_strategy``: how the filter treats each spacecraft's Cr.
+REFLECTIVITY_STRATEGIES = ("neglected", "estimated", "considered")
 
 _EPHEMERIS_EXPECTED = (
     f"one of {listing(NAMED_EPHEMERIDES)} (the de405 / de421 packages) or the path of an SPK "
@@ -190,8 +198,10 @@ def ephemeris_scenario_issues(
 
 
 def read_filter_dynamics(r: Reader, value: Any, path: str) -> tuple[tuple[str, Any], ...] | None:
-    """``filter.dynamics: {solar_radiation_pressure, shadow, reflectivity_scale}``: how the
-    filter's ephemeris model differs from the truth's (an empty tuple: the truth's)."""
+    """``filter.dynamics: {solar_radiation_pressure, shadow, reflectivity_scale,
+    reflectivity_strategy, sigma_reflectivity}``: how the filter's ephemeris model differs from
+    the truth's, and how it treats each spacecraft's Cr (an empty tuple: the truth's model, Cr
+    neglected)."""
     m = r.mapping(value, path, (), FILTER_DYNAMICS_KEYS)
     if m is None:
         return None
@@ -214,4 +224,17 @@ def read_filter_dynamics(r: Reader, value: Any, path: str) -> tuple[tuple[str, A
         if v is None:
             return None
         out.append(("reflectivity_scale", v))
+    if "reflectivity_strategy" in m:
+        v = r.choice(m, path, "reflectivity_strategy", REFLECTIVITY_STRATEGIES)
+        if v is None:
+            return None
+        out.append(("reflectivity_strategy", v))
+    if "sigma_reflectivity" in m:
+        v = r.number(
+            m, path, "sigma_reflectivity", "the a-priori 1-sigma of each Cr, from 0 to 2 "
+            "(dimensionless)", lambda x: 0.0 < x <= 2.0,
+        )  # fmt: skip
+        if v is None:
+            return None
+        out.append(("sigma_reflectivity", v))
     return tuple(out)

@@ -250,7 +250,7 @@ def test_ephemeris_lanes_kernel_equals_the_scalar_derivatives_bit_for_bit(shadow
     t = t_s / system.units.time_s
     lk._ephemeris_lanes_setup(rows, S)
     assert list(S[lk._at(lk._E_LEADER, 0) : lk._at(lk._E_LEADER, LANES)]) == [0, 1] * 4
-    lk._ephemeris_derivatives_lanes(t, S, rows, with_stm)
+    lk._ephemeris_derivatives_lanes(t, S, rows, with_stm, False)
     n = 42 if with_stm else 6
     got = S[lk._LANE_OUT : lk._LANE_OUT + n * LANES].reshape(n, LANES).T
     dy, acc, dadr, dadv = np.empty(n), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
@@ -271,7 +271,7 @@ def _lanes_step(model_id, rows, states_nd, h, n_steps):
             y[(6 + 7 * i) * LANES + lane] = 1.0
     K = np.empty((13, 42 * LANES))
     S = np.zeros(LANE_SCRATCH_SIZE)
-    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, K, S)
+    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, False, K, S)
     return y.reshape(42, LANES).T.copy()
 
 

@@ -688,7 +688,7 @@ def _one_step_lanes(model_id, params, states, h, n_steps, with_stm):
             if with_stm:
                 for i in range(6):
                     y[(6 + 7 * i) * L + lane] = 1.0
-        lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, with_stm, K, S)
+        lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, with_stm, False, K, S)
         for lane in range(min(L, m - b0)):
             for i in range(n):
                 out[b0 + lane, i] = y[i * L + lane]
@@ -751,7 +751,7 @@ def _lanes_step_with_params(model_id, lane_params, states, h, n_steps):
             y[(6 + 7 * i) * L + lane] = 1.0
     K = np.empty((13, 42 * L))
     S = np.zeros(lk.LANE_SCRATCH_SIZE)
-    lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, True, K, S)
+    lk.integrate_fixed_lanes(model_id, lane_params, y, 0.0, h, n_steps, True, False, K, S)
     out = np.empty((L, 42))
     for lane in range(L):
         for i in range(42):

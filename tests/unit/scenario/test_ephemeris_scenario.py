@@ -215,3 +215,77 @@ def test_cartesian_state_needs_the_ephemeris_model_and_filter_dynamics_too():
         assemble_campaign(load_scenario_text(text, source="b.yaml"))
     (issue,) = info.value.issues
     assert issue.key_path == "filter.dynamics" and "crtbp" in issue.got
+
+
+def test_reflectivity_strategy_builds_one_cr_parameter_per_spacecraft():
+    """``filter.dynamics.reflectivity_strategy: estimated`` puts each spacecraft's Cr in the
+    filter's state: a-priori value the filter model's Cr (here scaled by 1.1), true value the
+    truth's, sigma ``sigma_reflectivity``; the filter model stays the truth's without other
+    keys. Considered: the same in the consider vector."""
+    from liaison_cli.campaign.inputs import prepare_campaign
+
+    text = _text(hours=1.0).replace(
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}",
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}\n  dynamics: {reflectivity_scale: 1.1,"
+        " reflectivity_strategy: estimated, sigma_reflectivity: 0.25}",
+    )
+    setup, _ = assemble_campaign(load_scenario_text(text))
+    inputs = prepare_campaign(setup, n_runs=2, seed=1)
+    assert inputs.param_names == ("LUMIO.reflectivity", "LPF.reflectivity")
+    assert inputs.param_units == ("1", "1")
+    np.testing.assert_allclose(inputs.x0[:, 12:], [[1.1 * 1.08, 1.1 * 1.8]] * 2, rtol=1e-15)
+    np.testing.assert_array_equal(inputs.true_params, [[1.08, 1.8]] * 2)
+    assert np.diag(inputs.P0)[12:].tolist() == [0.25**2] * 2
+    assert inputs.dynamic_estimated_index.tolist() == [12, 13]
+    assert inputs.dynamic_considered_index.tolist() == [-1, -1]
+    setup, _ = assemble_campaign(
+        load_scenario_text(
+            text.replace("reflectivity_strategy: estimated", "reflectivity_strategy: considered")
+        )
+    )
+    inputs = prepare_campaign(setup, n_runs=1, seed=1)
+    assert inputs.x0.shape == (1, 12) and inputs.b0 == pytest.approx([1.1 * 1.08, 1.1 * 1.8])
+    assert inputs.dynamic_considered_index.tolist() == [0, 1]
+    only = _text(hours=1.0).replace(
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}",
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}\n"
+        "  dynamics: {reflectivity_strategy: estimated}",
+    )
+    setup, _ = assemble_campaign(load_scenario_text(only))
+    assert setup.filter_dynamics is setup.truth_dynamics  # only how Cr is treated
+    assert setup.filter.reflectivity_sigma == 0.1  # the documented default
+
+
+@pytest.mark.parametrize(
+    ("dynamics", "key", "got"),
+    [
+        (
+            "{solar_radiation_pressure: false, reflectivity_strategy: estimated}",
+            "filter.dynamics.reflectivity_strategy",
+            "solar_radiation_pressure: false",
+        ),
+        ("{reflectivity_strategy: fitted}", "filter.dynamics.reflectivity_strategy", "fitted"),
+        ("{sigma_reflectivity: 0.0}", "filter.dynamics.sigma_reflectivity", "0"),
+    ],
+)
+def test_bad_reflectivity_settings_are_located_issues(dynamics, key, got):
+    text = _text(hours=1.0).replace(
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}",
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}\n  dynamics: " + dynamics,
+    )
+    with pytest.raises(ScenarioError) as info:
+        assemble_campaign(load_scenario_text(text, source="e.yaml"))
+    (issue,) = info.value.issues
+    assert issue.key_path == key and got in issue.got, issue
+    assert issue.file == "e.yaml" and issue.line == _line_of(text, "  dynamics: {")
+
+
+def test_an_estimated_cr_needs_the_ephemeris_model():
+    text = (REPO / "scenarios" / "paper" / "baseline.yaml").read_text()
+    text = text.replace(
+        "  substeps: 1 ", "  dynamics: {reflectivity_strategy: considered}\n  substeps: 1 "
+    )
+    with pytest.raises(ScenarioError) as info:
+        assemble_campaign(load_scenario_text(text, source="b.yaml"))
+    (issue,) = info.value.issues
+    assert issue.key_path.startswith("filter.dynamics") and "crtbp" in issue.got
