@@ -63,6 +63,10 @@ class ObservationArc:
         The dynamics model's units (for :attr:`Normalisation.NONDIMENSIONAL`).
     prior_sigma : np.ndarray
         ``(n,)`` a-priori 1-sigma of each state, m and m/s (for :attr:`Normalisation.A_PRIORI`).
+    parameter_steps : np.ndarray | None
+        ``(n_spacecraft, K, 6)`` ``d x(t_k) / d Cr`` of each spacecraft over each interval
+        from its state at ``t_{k-1}`` (SI per unit Cr; the STM's column of the model's
+        ``reflectivity``, :func:`linearise_along_truth` with ``parameters``), or None.
     """
 
     spacecraft: tuple[str, ...]
@@ -77,6 +81,7 @@ class ObservationArc:
     available: np.ndarray
     units: CanonicalUnits
     prior_sigma: np.ndarray
+    parameter_steps: np.ndarray | None = None
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -147,7 +152,7 @@ def step_transitions_along(
     if x.ndim < 2 or x.shape[-2] != t.size or x.shape[-1] != 6:
         raise InputError(f"states_si must be (..., {t.size}, 6) for {t.size} epochs, got {x.shape}")
     if not getattr(dynamics, "is_autonomous", True):
-        return _time_dependent_steps(dynamics, x, t, rtol)
+        return _time_dependent_steps(dynamics, x, t, rtol)[0]
     lead = x.shape[:-2]
     K = t.size - 1
     start = x[..., :-1, :].reshape(-1, K, 6)
@@ -180,9 +185,16 @@ TIME_DEPENDENT_SEGMENT_S = 21_600.0
 
 
 def _time_dependent_steps(
-    dynamics: Dynamics, x: np.ndarray, t: np.ndarray, rtol: float, segment_s: float | None = None
-) -> np.ndarray:
-    """Step transitions of a model that depends on time (the ephemeris), where intervals of
+    dynamics: Dynamics,
+    x: np.ndarray,
+    t: np.ndarray,
+    rtol: float,
+    segment_s: float | None = None,
+    parameters: Sequence[str] = (),
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Step transitions (and, with ``parameters``, each interval's parameter columns ``(...,
+    K, 6, p)``: ``psi(t_k, t_{k-1}) = psi(t_k, s) - Phi(t_k, t_{k-1}) psi(t_{k-1}, s)``, else
+    None) of a model that depends on time (the ephemeris), where intervals of
     one length do not share a transition. The arc is cut into segments of ``segment_s``
     (6 h by default); each is propagated once with STMs from its first truth state, and
     ``Phi(t_k, t_{k-1}) = Phi(t_k, s) Phi(t_{k-1}, s)^-1`` inside it (``s`` the segment's
@@ -192,6 +204,7 @@ def _time_dependent_steps(
     Every spacecraft of a fleet is propagated with its own parameters (dynamics/fleet.py)."""
     K = t.size - 1
     out = np.empty(x.shape[:-2] + (K, 6, 6))
+    columns = np.empty(x.shape[:-2] + (K, 6, len(parameters))) if parameters else None
     if K > 0 and not np.all(np.diff(t) > 0):
         raise InputError("t_s must be strictly increasing")
     segment_s = TIME_DEPENDENT_SEGMENT_S if segment_s is None else float(segment_s)
@@ -200,16 +213,26 @@ def _time_dependent_steps(
         stop = int(np.searchsorted(t, t[start] + segment_s, side="right")) - 1
         stop = min(max(stop, start + 1), K)  # epochs start..stop, at least one interval
         prop = propagate_fleet(
-            dynamics, x[..., start, :], t[start : stop + 1], with_stm=True, rtol=rtol, atol=rtol
+            dynamics,
+            x[..., start, :],
+            t[start : stop + 1],
+            with_stm=True,
+            parameters=parameters,
+            rtol=rtol,
+            atol=rtol,
         )
         phi = prop.stms[..., :6]  # (..., n, 6, 6) Phi(t_j, t_start)
         # Phi(t_k, t_{k-1}) = Phi(t_k, s) Phi(t_{k-1}, s)^-1, i.e. solve X Phi_{k-1} = Phi_k
         prev, cur = phi[..., :-1, :, :], phi[..., 1:, :, :]
-        out[..., start:stop, :, :] = np.swapaxes(
+        step = np.swapaxes(
             np.linalg.solve(np.swapaxes(prev, -1, -2), np.swapaxes(cur, -1, -2)), -1, -2
         )
+        out[..., start:stop, :, :] = step
+        if columns is not None:
+            psi = prop.stms[..., 6:]  # (..., n, 6, p) d x(t_j) / d p from t_start
+            columns[..., start:stop, :, :] = psi[..., 1:, :, :] - step @ psi[..., :-1, :, :]
         start = stop
-    return out
+    return out, columns
 
 
 def linearise_along_truth(
@@ -224,6 +247,7 @@ def linearise_along_truth(
     available: np.ndarray,
     prior_sigma: np.ndarray,
     cumulative_stms: bool = True,
+    parameters: Sequence[str] = (),
 ) -> ObservationArc:
     """Return the measurement model linearised along the truth (:class:`ObservationArc`).
 
@@ -245,13 +269,23 @@ def linearise_along_truth(
         Also propagate ``Phi(t_k, t_0)`` (the Gramian needs it; the CRLB and the observation
         effectiveness need only the step transitions). Without it the truth is the
         propagation without STM, exactly the campaign's (campaign.monte_carlo).
+    parameters
+        ``()`` or ``("reflectivity",)``: also each interval's Cr column
+        (``ObservationArc.parameter_steps``; a time-dependent model's, the ephemeris).
     """
     t = np.asarray(t_s, dtype=float)
     prop = propagate_fleet(
         dynamics, np.asarray(initial_states_si, dtype=float), t, with_stm=cumulative_stms
     )
     states, stms = prop.states, prop.stms
-    steps = step_transitions_along(dynamics, states, t)
+    parameter_steps = None
+    if parameters:
+        if getattr(dynamics, "is_autonomous", True):
+            raise InputError(f"the {dynamics.model} model has no parameter columns to linearise")
+        steps, columns = _time_dependent_steps(dynamics, states, t, 1e-13, parameters=parameters)
+        parameter_steps = columns[..., 0]
+    else:
+        steps = step_transitions_along(dynamics, states, t)
     n_sc, K, m = states.shape[0], t.size - 1, len(specs)
     if len(spacecraft) != n_sc or len(observable_names) != m:
         raise InputError(
@@ -281,4 +315,5 @@ def linearise_along_truth(
         available=available,
         units=dynamics.units,
         prior_sigma=np.asarray(prior_sigma, dtype=float).copy(),
+        parameter_steps=parameter_steps,
     )

@@ -295,6 +295,7 @@ def posterior_crlb(
     parameter_partials: np.ndarray | None = None,
     parameter_names: Sequence[str] = (),
     measured: np.ndarray | None = None,
+    parameter_spacecraft: Sequence[int] = (),
 ) -> CrlbResult:
     """Return the posterior CRLB along the arc's truth, with the arc's STMs and noise.
 
@@ -315,13 +316,29 @@ def posterior_crlb(
     measured
         ``(K, m)`` bool to restrict the measurements (e.g. a tracking schedule); combined with
         ``arc.available``.
+    parameter_spacecraft
+        ``(p,)``: for a dynamic parameter (a spacecraft's Cr) the index of its spacecraft, whose
+        rows of the transition get the arc's Cr column (``arc.parameter_steps``; the filter's
+        ``Phi = (I + E) D``, estimation/time_update.py); -1 for a constant measurement
+        parameter. ``()``: none is dynamic.
     """
     p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     use = arc.available if measured is None else arc.available & np.asarray(measured, bool)
     steps = arc.step_transitions()
-    n = 6 * steps.shape[0] + p
+    n_dyn = 6 * steps.shape[0]
+    n = n_dyn + p
+    coupled = [(q, s) for q, s in enumerate(parameter_spacecraft) if s >= 0]
+    if coupled and arc.parameter_steps is None:
+        raise ValueError("dynamic parameters need an arc linearised with their columns")
+
+    def transitions(lo: int, hi: int) -> np.ndarray:
+        out = _block_diagonal(steps[:, lo:hi], p)
+        for q, s in coupled:
+            out[:, 6 * s : 6 * s + 6, n_dyn + q] = arc.parameter_steps[s, lo:hi]
+        return out
+
     return _recursion(
-        lambda lo, hi: _block_diagonal(steps[:, lo:hi], p),
+        transitions,
         steps.shape[1],
         n,
         augmented_partials(arc, parameter_partials),

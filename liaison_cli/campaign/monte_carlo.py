@@ -42,7 +42,7 @@ from liaison_cli.campaign.result import (
 from liaison_cli.campaign.setup import CampaignSetup
 from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
-from liaison_cli.estimation.parameters import ParameterRole, parameter_partials
+from liaison_cli.estimation.parameters import ParameterKind, ParameterRole, parameter_partials
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import process_noise_covariance
 
@@ -73,6 +73,10 @@ def observation_arc(
     (analysis/observability.py); ``cumulative_stms=False`` leaves out ``Phi(t_k, t_0)``,
     which only the Gramian needs."""
     n_dyn = 6 * len(setup.spacecraft)
+    dynamic = any(
+        par.kind is ParameterKind.REFLECTIVITY and par.role is not ParameterRole.NEGLECTED
+        for par in inputs.parameters
+    )
     return linearise_along_truth(
         setup.filter_dynamics,
         setup.initial_states_si,
@@ -84,6 +88,7 @@ def observation_arc(
         available=inputs.available if inputs.available is not None else np.isfinite(inputs.y[0]),
         prior_sigma=np.sqrt(np.diag(inputs.P0))[:n_dyn],
         cumulative_stms=cumulative_stms,
+        parameters=("reflectivity",) if dynamic else (),
     )
 
 
@@ -104,6 +109,8 @@ class BoundModel:
         range: t).
     parameter_names, parameter_units : tuple[str, ...]
         ``(p,)`` e.g. ``"LUMIO-LPF.range.bias"``, ``"m"``.
+    parameter_spacecraft : tuple[int, ...]
+        ``(p,)`` a Cr's spacecraft (its STM column couples them), -1 for the others.
     """
 
     initial_covariance: np.ndarray
@@ -111,6 +118,7 @@ class BoundModel:
     parameter_partials: np.ndarray | None
     parameter_names: tuple[str, ...]
     parameter_units: tuple[str, ...]
+    parameter_spacecraft: tuple[int, ...] = ()
 
 
 def bound_model(
@@ -120,8 +128,9 @@ def bound_model(
 
     A bias or clock parameter the filter estimates or considers is a constant parameter of the
     bound with the a-priori sigma of the ``bias`` section (the bound of the joint problem; for a
-    considered one, the states' block is the bound with it as a nuisance parameter); a
-    neglected one is absent from the bound. Q is the filter's (:func:`process_noise_covariance`).
+    considered one, the states' block is the bound with it as a nuisance parameter); a Cr
+    likewise, coupled to its spacecraft by its STM column; a neglected one is absent from the
+    bound. Q is the filter's (:func:`process_noise_covariance`).
     """
     n_sc = len(setup.spacecraft)
     n_dyn = 6 * n_sc
@@ -161,6 +170,10 @@ def bound_model(
         parameter_partials=partials if p else None,
         parameter_names=tuple(par.name for par in bound_parameters),
         parameter_units=tuple(par.unit for par in bound_parameters),
+        parameter_spacecraft=tuple(
+            par.spacecraft if par.kind is ParameterKind.REFLECTIVITY else -1
+            for par in bound_parameters
+        ),
     )
 
 
@@ -183,6 +196,7 @@ def campaign_crlb(
         parameter_partials=model.parameter_partials,
         parameter_names=model.parameter_names,
         measured=measured,
+        parameter_spacecraft=model.parameter_spacecraft,
     )
 
 

@@ -350,12 +350,14 @@ def plot_bias_estimation(result: CampaignResult, *, run: int | None = None) -> F
     t_day = _days(result.t_s[idx])
     for col, p in enumerate(params):
         name, unit = result.state_names[p], result.state_units[p]
+        shown = "" if unit == "1" else f" {unit}"  # a Cr is dimensionless
+        label = "" if unit == "1" else f" [{unit}]"
         e, sig = result.errors[:, idx, p], result.sigmas[:, idx, p]
         ax = axes[0, col]
         ax.plot(t_day, e[run], lw=1.0, label=f"run {run} error")
         ax.plot(t_day, 3 * sig[run], "--", color="C3", lw=1.0, label="±3σ")
         ax.plot(t_day, -3 * sig[run], "--", color="C3", lw=1.0)
-        ax.set_ylabel(f"{name} error [{unit}]")
+        ax.set_ylabel(f"{name} error{label}")
         observable = name.removesuffix(".bias")
         true = None
         if name in result.parameter_names:
@@ -363,21 +365,28 @@ def plot_bias_estimation(result: CampaignResult, *, run: int | None = None) -> F
         elif observable in result.observable_names:
             true = result.true_bias[:, result.observable_names.index(observable)]
         if true is not None:
-            ax.set_title(f"{name}: true value {np.mean(true):.4g} {unit} (mean over runs)")
+            ax.set_title(f"{name}: true value {np.mean(true):.4g}{shown} (mean over runs)")
         ax.legend(loc="upper right")
         _finish_time_axis(ax, result.t_s)
         ax = axes[1, col]
         ax.semilogy(t_day, rms_over_runs(e[..., None]), label="RMS error")
         ax.semilogy(t_day, rms_over_runs(sig[..., None]), "--", label="RMS 1σ")
-        ax.set_ylabel(f"{name} RMS [{unit}]")
+        ax.set_ylabel(f"{name} RMS{label}")
         ax.set_xlabel("time [days]")
         ax.legend(loc="upper right")
         _finish_time_axis(ax, result.t_s)
     fig.suptitle(
-        f"{result.scenario_name}: bias estimation error ({result.n_runs} runs)"
-        + _stride_note(len(result.t_s), stride)
+        f"{result.scenario_name}: {_parameter_kind(params, result)} estimation error "
+        f"({result.n_runs} runs)" + _stride_note(len(result.t_s), stride)
     )
     return fig
+
+
+def _parameter_kind(params: list[int], result: CampaignResult) -> str:
+    """``bias`` when every estimated parameter is a bias (paper Figure "biasest"), else
+    ``parameter`` (clocks, a spacecraft's Cr)."""
+    names = [result.state_names[p] for p in params]
+    return "bias" if all(n.endswith(".bias") for n in names) else "parameter"
 
 
 def plot_case_comparison(results: Mapping[str, CampaignResult], *, title: str) -> Figure:

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liaison_cli.campaign.monte_carlo import run_campaign
+from liaison_cli.campaign.inputs import prepare_campaign
+from liaison_cli.campaign.monte_carlo import CrlbPrior, campaign_crlb, run_campaign
+from liaison_cli.report import figures
 from liaison_cli.scenario import load_scenario_text
 from liaison_cli.scenario.assemble import assemble_campaign
 
@@ -23,13 +25,19 @@ PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper" / "ephemeris
 WRONG_CR = "reflectivity_scale: 1.3"
 
 
-def _campaign(dynamics: str):
+ESTIMATED = "{" + WRONG_CR + ", reflectivity_strategy: estimated, sigma_reflectivity: 0.4}"
+
+
+def _text(dynamics: str) -> str:
     text = PAPER.read_text().replace("runs: 100 ", "runs: 20 ")
-    text = text.replace(
+    return text.replace(
         "  process_noise: {form: paper, sigma_m_s2: 0.0}",
         "  process_noise: {form: paper, sigma_m_s2: 0.0}\n  dynamics: " + dynamics,
     )
-    setup, _ = assemble_campaign(load_scenario_text(text))
+
+
+def _campaign(dynamics: str):
+    setup, _ = assemble_campaign(load_scenario_text(_text(dynamics)))
     return run_campaign(setup)
 
 
@@ -37,9 +45,7 @@ def _campaign(dynamics: str):
 def results():
     return {
         "neglected": _campaign("{" + WRONG_CR + "}"),
-        "estimated": _campaign(
-            "{" + WRONG_CR + ", reflectivity_strategy: estimated, sigma_reflectivity: 0.4}"
-        ),
+        "estimated": _campaign(ESTIMATED),
         "considered": _campaign(
             "{" + WRONG_CR + ", reflectivity_strategy: considered, sigma_reflectivity: 0.4}"
         ),
@@ -89,3 +95,39 @@ def test_a_considered_cr_is_covered_by_the_covariance(results):
         c = considered.spacecraft[sc]
         assert c.position_rms_after_m < 1.5 * c.position_sigma_rms_after_m
         assert c.position_sigma_rms_after_m > estimated.spacecraft[sc].position_sigma_rms_after_m
+
+
+@pytest.mark.slow
+def test_the_report_draws_an_estimated_cr_as_a_dimensionless_parameter(results):
+    """The parameter figure (paper Figure "biasest"'s layout) of the estimated case: one column
+    per Cr, titled as parameters, their true values, no unit brackets for a unit of 1."""
+    fig = figures.plot_bias_estimation(results["estimated"])
+    assert "parameter estimation error" in fig._suptitle.get_text()
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles == [
+        "LUMIO.reflectivity: true value 1.08 (mean over runs)",
+        "LPF.reflectivity: true value 1.8 (mean over runs)",
+    ]
+    assert all("[1]" not in ax.get_ylabel() for ax in fig.axes)
+
+
+@pytest.mark.slow
+def test_the_bound_carries_the_cr_column(results):
+    """The posterior Cramér-Rao bound of the estimated case couples each Cr to its spacecraft
+    through the STM's Cr column (analysis/crlb.py ``parameter_spacecraft``). Started from the
+    filter's own prior it is the covariance of a filter linearised along the truth, so at day
+    14 each Cr's bound equals the EKF's mean sigma to 2 % (measured 0.1 % and 0.4 %; without
+    the column it would stay at the a-priori 0.4). The campaign's bound (the Monte Carlo's
+    tighter state prior) is below the filter's sigma and above half of it."""
+    setup, _ = assemble_campaign(load_scenario_text(_text(ESTIMATED)))
+    bound = campaign_crlb(setup, prepare_campaign(setup, n_runs=1, seed=1), prior=CrlbPrior.FILTER)
+    r = results["estimated"]
+    names = list(r.state_names)
+    for name in ("LUMIO.reflectivity", "LPF.reflectivity"):
+        i = names.index(name)
+        sigma = np.mean(r.sigmas[:, -1, i])
+        own = bound.sigmas[-1, bound.state_names.index(name)]
+        campaign = r.crlb_sigmas[-1, i]
+        print(f"{name}: bound {own:.4g} (filter prior), {campaign:.4g}; sigma {sigma:.4g}")
+        assert own == pytest.approx(sigma, rel=0.02)
+        assert 0.5 * sigma < campaign <= 1.02 * sigma

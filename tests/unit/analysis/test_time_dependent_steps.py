@@ -22,8 +22,8 @@ def test_segmented_step_transitions_match_one_propagation_per_interval():
     t = np.arange(0.0, 4 * 3600.0 + 1.0, 60.0)  # 4 h, 240 intervals
     x = propagate_fleet(dynamics, setup.initial_states_si, t).states
     steps = step_transitions_along(dynamics, x, t)  # one 6-h segment
-    two = _time_dependent_steps(dynamics, x, t, 1e-13, segment_s=7200.0)  # two segments
-    direct = _time_dependent_steps(dynamics, x, t, 1e-13, segment_s=1.0)  # one per interval
+    two = _time_dependent_steps(dynamics, x, t, 1e-13, segment_s=7200.0)[0]  # two segments
+    direct = _time_dependent_steps(dynamics, x, t, 1e-13, segment_s=1.0)[0]  # one per interval
     # canonical units, so that position and velocity entries weigh alike
     L, T = dynamics.units.length_m, dynamics.units.time_s
     S = np.diag([1 / L] * 3 + [T / L] * 3)
