@@ -253,10 +253,33 @@ def _recursion_kernel(Phi, H, var, use, P, P_free, Q, out, predicted, free):
         out[k] = P
 
 
-def block_transitions(arc: ObservationArc, n_parameters: int = 0) -> np.ndarray:
+def block_transitions(
+    arc: ObservationArc, n_parameters: int = 0, parameter_spacecraft: Sequence[int] = ()
+) -> np.ndarray:
     """Return ``(K, n, n)`` ``Phi(t_k, t_{k-1})`` of the stacked state (block diagonal per
-    spacecraft) followed by ``n_parameters`` constant parameters (identity)."""
-    return _block_diagonal(arc.step_transitions(), n_parameters)
+    spacecraft) followed by ``n_parameters`` constant parameters (identity), each dynamic one
+    (``parameter_spacecraft``, :func:`posterior_crlb`) with its spacecraft's Cr column."""
+    steps = arc.step_transitions()
+    return _transitions(arc, steps, n_parameters, parameter_spacecraft, 0, steps.shape[1])
+
+
+def _transitions(
+    arc: ObservationArc,
+    steps: np.ndarray,
+    n_parameters: int,
+    parameter_spacecraft: Sequence[int],
+    lo: int,
+    hi: int,
+) -> np.ndarray:
+    """Intervals ``lo .. hi - 1`` of :func:`block_transitions`."""
+    out = _block_diagonal(steps[:, lo:hi], n_parameters)
+    coupled = [(q, s) for q, s in enumerate(parameter_spacecraft) if s >= 0]
+    if coupled and arc.parameter_steps is None:
+        raise ValueError("dynamic parameters need an arc linearised with their columns")
+    n_dyn = 6 * steps.shape[0]
+    for q, s in coupled:
+        out[:, 6 * s : 6 * s + 6, n_dyn + q] = arc.parameter_steps[s, lo:hi]
+    return out
 
 
 def _block_diagonal(step: np.ndarray, n_parameters: int) -> np.ndarray:
@@ -325,20 +348,9 @@ def posterior_crlb(
     p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
     use = arc.available if measured is None else arc.available & np.asarray(measured, bool)
     steps = arc.step_transitions()
-    n_dyn = 6 * steps.shape[0]
-    n = n_dyn + p
-    coupled = [(q, s) for q, s in enumerate(parameter_spacecraft) if s >= 0]
-    if coupled and arc.parameter_steps is None:
-        raise ValueError("dynamic parameters need an arc linearised with their columns")
-
-    def transitions(lo: int, hi: int) -> np.ndarray:
-        out = _block_diagonal(steps[:, lo:hi], p)
-        for q, s in coupled:
-            out[:, 6 * s : 6 * s + 6, n_dyn + q] = arc.parameter_steps[s, lo:hi]
-        return out
-
+    n = 6 * steps.shape[0] + p
     return _recursion(
-        transitions,
+        lambda lo, hi: _transitions(arc, steps, p, parameter_spacecraft, lo, hi),
         steps.shape[1],
         n,
         augmented_partials(arc, parameter_partials),

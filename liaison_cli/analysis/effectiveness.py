@@ -17,6 +17,7 @@ measurements at ``t_k``; ``Pbar_k`` the a-priori covariance propagated with no m
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -155,6 +156,7 @@ def recommend_tracking_windows(
     parameter_partials: np.ndarray | None = None,
     step_s: float = 600.0,
     day_s: float = 86_400.0,
+    parameter_spacecraft: Sequence[int] = (),
 ) -> TrackingPlan:
     """Return the contiguous window of ``budget_s`` per day whose measurements are most
     effective, chosen day by day.
@@ -171,7 +173,7 @@ def recommend_tracking_windows(
         The linearised model (analysis/observability.py); ``arc.available`` still applies.
     budget_s
         Tracking time per day, s (``0 < budget_s <= day_s``).
-    initial_covariance, process_noise, parameter_partials
+    initial_covariance, process_noise, parameter_partials, parameter_spacecraft
         As for :func:`liaison_cli.analysis.crlb.posterior_crlb`.
     step_s
         Spacing of candidate window starts, s.
@@ -191,7 +193,7 @@ def recommend_tracking_windows(
     if not step_s > 0.0:
         raise InputError(f"step_s must be positive, got {step_s!r}")
     p = 0 if parameter_partials is None else np.shape(parameter_partials)[-1]
-    Phi = block_transitions(arc, p)
+    Phi = block_transitions(arc, p, parameter_spacecraft)
     H = augmented_partials(arc, parameter_partials)
     var = arc.sigma**2
     n_dyn, n_sc = arc.n_states, len(arc.spacecraft)

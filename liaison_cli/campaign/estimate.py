@@ -29,7 +29,7 @@ from liaison_cli.campaign.setup import CampaignSetup
 from liaison_cli.dynamics.state_frame import StateFrame
 from liaison_cli.errors import InputError
 from liaison_cli.estimation import batch_filter
-from liaison_cli.estimation.parameters import ParameterRole, parameter_partials
+from liaison_cli.estimation.parameters import ParameterKind, ParameterRole, parameter_partials
 from liaison_cli.estimation.problem import FilterOutputs
 from liaison_cli.estimation.status import RunStatus
 from liaison_cli.frames import Frame
@@ -215,13 +215,18 @@ def estimate(
     truth = truth_states(setup, t_all)
     x0 = np.zeros((1, shared.n_states))
     x0[0, :n_dyn] = truth[:, 0].reshape(-1) if x0_dyn is None else x0_dyn
+    estimated = [p for p in shared.parameters if p.role is ParameterRole.ESTIMATED]
+    x0[0, n_dyn:] = [p.a_priori_value for p in estimated]  # 0, or a Cr's model value
     P0 = shared.P0.copy()
     if P0_dyn is not None:
         P0[:n_dyn, :n_dyn] = P0_dyn
     n_est = shared.n_states - n_dyn
     inputs = dataclasses.replace(
         shared, t_all=t_all, t_meas=t_meas, truth=truth, y=y, sigma=sigma, x0=x0, P0=P0,
-        true_params=np.zeros((1, n_est)), true_bias=np.zeros((1, m)),
+        true_params=np.array(  # only a Cr has a known true value here (the scenario's)
+            [[p.true_value if p.kind is ParameterKind.REFLECTIVITY else 0.0 for p in estimated]]
+        ).reshape(1, n_est),
+        true_bias=np.zeros((1, m)),
     )  # fmt: skip
     k_edit = edit_sigma if edit_sigma is not None else setup.filter.residual_edit_sigma
     k_edit = DEFAULT_EDIT_SIGMA if k_edit is None else float(k_edit)

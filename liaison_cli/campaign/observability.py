@@ -139,6 +139,7 @@ def study_observability(
         process_noise=model.process_noise,
         parameter_partials=model.parameter_partials,
         parameter_names=model.parameter_names,
+        parameter_spacecraft=model.parameter_spacecraft,
     )
     tracking = None
     if tracking_budget_s is not None:
@@ -149,6 +150,7 @@ def study_observability(
             process_noise=model.process_noise,
             parameter_partials=model.parameter_partials,
             step_s=tracking_step_s,
+            parameter_spacecraft=model.parameter_spacecraft,
         )
     units = tuple(u for _ in setup.spacecraft for u in ("m",) * 3 + ("m/s",) * 3)
     return ObservabilityStudy(

@@ -491,10 +491,9 @@ def _spacecraft_table(spec: Sweep, selected, results: dict[str, CampaignOverview
             cells.append(_cell(sc.position_rms_m, sc.position_rms_after_m, 1.0, "m"))
             cells.append(_cell(sc.velocity_rms_m_s, sc.velocity_rms_after_m_s, 1e3, "mm/s"))
         bias = "\n".join(
-            f"{k.split('.')[0]} {k.rsplit('.', 1)[-1]} "
-            f"{_fmt(v, 1.0, units.get(k, '')).removesuffix(' 1')}"
+            f"{k} {_fmt(v, 1.0, units.get(k, '')).removesuffix(' 1')}"
             for k, v in s.bias_error_rms.items()
-        )  # "LUMIO-LPF bias 1.2 m", "LUMIO reflectivity 0.0118" (a Cr's unit is 1)
+        )  # "LUMIO-LPF.range.bias 1.2 m", "LUMIO.reflectivity 0.0118" (a Cr's unit is 1)
         table.add_row(c.name, *cells, bias or "-")
     return table
 

@@ -301,6 +301,8 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
                     PL[bt, lane, slot] = xs[rr, cr_est[s]]
                 elif use and cr_con[s] >= 0:
                     PL[bt, lane, slot] = b0[cr_con[s]]
+                elif not use:  # an idle lane: its row's own (finite) Cr
+                    PL[bt, lane, slot] = params[rr, s, slot] if qq < n_traj else params[0, 0, slot]
         integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, with_cr, Kst, S)
         for lane in range(LANES):
             qq = bt * LANES + lane
@@ -651,7 +653,7 @@ def _kernel_arguments(
         time_s=float(model.time_unit_s),
         n_sub=int(model.substeps),
         q_form=model.process_noise_form.kernel_code,
-        q_value=np.asarray(model.process_noise, dtype=float),
+        q_value=_kernel_array(np.asarray(model.process_noise, dtype=float)),
         divergence_sigma=float(model.residual_limit_sigma),
         edit_sigma=float(model.residual_edit_sigma),
         dynamic_parameter_index=int(model.dynamic_parameter_index),
@@ -679,8 +681,10 @@ def _kernel_arguments(
 
 
 def _kernel_array(a: np.ndarray) -> np.ndarray:
-    """``a`` itself when C-contiguous and writeable, else a C-contiguous writeable copy."""
-    return np.require(a, requirements=("C_CONTIGUOUS", "WRITEABLE"))
+    """``a`` itself when C-contiguous, writeable and (if floating) float64, else such a copy."""
+    a = np.asarray(a)
+    dtype = np.float64 if a.dtype.kind == "f" else None
+    return np.require(a, dtype=dtype, requirements=("C_CONTIGUOUS", "WRITEABLE"))
 
 
 def run_filter(

@@ -416,7 +416,7 @@ def _summary_tables(result: CampaignResult, level: str = "##") -> list[str]:
     for name, value in s.bias_error_rms.items():
         lines.append(
             f"RMS error of the estimated {name} after day {s.after_day:g}: "
-            f"{_fmt(value, 1.0, units.get(name, ''))}."
+            f"{_fmt(value, 1.0, units.get(name, '')).removesuffix(' 1')}."
         )
     efficiency = getattr(s, "filter_efficiency", None) or {}
     if efficiency:

@@ -152,7 +152,8 @@ def reflectivity_settings(scenario: Scenario) -> dict[str, Any]:
     ------
     ScenarioError
         At ``filter.dynamics.reflectivity_strategy`` for an estimated or considered Cr without
-        the ephemeris model or with the filter's SRP off.
+        the ephemeris model, with the filter's SRP off, or with a spacecraft's truth from an
+        OEM.
     """
     given = dict(scenario.campaign.filter.dynamics_overrides)
     strategy = BiasStrategy(given.get("reflectivity_strategy", "neglected"))
@@ -169,6 +170,20 @@ def reflectivity_settings(scenario: Scenario) -> dict[str, Any]:
         key = "filter.dynamics.reflectivity_strategy"
         expected = "a filter model with solar radiation pressure (Cr acts only through it)"
         raise ScenarioError([scenario.issue(key, expected, got)])
+    given_truth = [
+        sc.name for sc in scenario.spacecraft if isinstance(sc.initial_state, OemTrajectory)
+    ]
+    if strategy is not BiasStrategy.NEGLECTED and given_truth:
+        raise ScenarioError(
+            [
+                scenario.issue(
+                    "filter.dynamics.reflectivity_strategy",
+                    "spacecraft whose truth liaison propagates (a Cr parameter's error needs "
+                    "the true Cr, which an OEM truth does not give)",
+                    f"an OEM truth for {', '.join(given_truth)}",
+                )
+            ]
+        )
     return {
         "reflectivity_strategy": strategy,
         "reflectivity_sigma": float(given.get("sigma_reflectivity", DEFAULT_SIGMA_REFLECTIVITY)),

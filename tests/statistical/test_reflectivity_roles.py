@@ -131,3 +131,53 @@ def test_the_bound_carries_the_cr_column(results):
         print(f"{name}: bound {own:.4g} (filter prior), {campaign:.4g}; sigma {sigma:.4g}")
         assert own == pytest.approx(sigma, rel=0.02)
         assert 0.5 * sigma < campaign <= 1.02 * sigma
+
+
+def test_liaison_estimate_starts_an_estimated_cr_at_the_models_value(monkeypatch):
+    """``liaison estimate`` (campaign/estimate.py) builds its own a-priori estimate: an
+    estimated Cr starts at the filter model's Cr (1.3 x the truth's), as a campaign's does,
+    and its error is taken against the scenario's true Cr (the filter call intercepted)."""
+    from liaison_cli.campaign import estimate
+    from liaison_cli.estimation import batch_filter
+
+    setup, _ = assemble_campaign(load_scenario_text(_text(ESTIMATED)))
+    seen = {}
+
+    def intercept(model, problem, outputs, **kwargs):
+        seen.update(x0=problem.x0.copy(), true=problem.true_parameters.copy())
+        seen.update(index=problem.dynamic_estimated_index.copy())
+        raise _Stop
+
+    monkeypatch.setattr(batch_filter, "run_filter", intercept)
+    data = estimate.TrackingData(
+        t_s=np.array([60.0]), observable=np.array([0]), value=np.array([1e8]), sigma=np.array([1.0])
+    )
+    with pytest.raises(_Stop):
+        estimate.estimate(setup, data)
+    campaign = prepare_campaign(setup, n_runs=1, seed=1)
+    np.testing.assert_array_equal(seen["x0"][0, 12:], campaign.x0[0, 12:])
+    np.testing.assert_allclose(seen["x0"][0, 12:], [1.3 * 1.08, 1.3 * 1.8], rtol=1e-15)
+    np.testing.assert_array_equal(seen["true"], [[1.08, 1.8]])
+    assert seen["index"].tolist() == [12, 13]
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_liaison_observability_bounds_the_cr_with_its_column():
+    """``liaison observability``'s Cramér-Rao bound (campaign/observability.py) couples each Cr
+    through its column like the campaign's (2 days, the same prior): equal to 1e-6 (the study
+    linearises along a truth propagated with its cumulative STMs, the campaign along one
+    without, which differ at ~1e-7 of the bound; without the column it stays at 0.4)."""
+    from liaison_cli.campaign.observability import study_observability
+
+    text = _text(ESTIMATED).replace("duration_s: 1209600.0", "duration_s: 172800.0")
+    text = text.replace("after_day: 6 ", "after_day: 1 ")
+    setup, _ = assemble_campaign(load_scenario_text(text))
+    study = study_observability(setup)
+    bound = campaign_crlb(setup, prepare_campaign(setup, n_runs=1, seed=1), prior=CrlbPrior.FILTER)
+    for name in ("LUMIO.reflectivity", "LPF.reflectivity"):
+        got = study.crlb.sigmas[-1, study.crlb.state_names.index(name)]
+        assert got < 0.9 * 0.4  # the column reduces it from the prior within 2 days
+        assert got == pytest.approx(bound.sigmas[-1, bound.state_names.index(name)], rel=1e-6)

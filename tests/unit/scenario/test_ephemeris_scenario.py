@@ -289,3 +289,27 @@ def test_an_estimated_cr_needs_the_ephemeris_model():
         assemble_campaign(load_scenario_text(text, source="b.yaml"))
     (issue,) = info.value.issues
     assert issue.key_path.startswith("filter.dynamics") and "crtbp" in issue.got
+
+
+def test_a_cr_parameter_with_an_oem_truth_is_refused():
+    """A spacecraft whose truth is an OEM has no known true Cr, so the Cr parameter's error
+    would be meaningless: refused at filter.dynamics.reflectivity_strategy (checked before the
+    OEM is read)."""
+    from liaison_cli.scenario.assemble_ephemeris import reflectivity_settings
+
+    text = _text(hours=1.0)
+    lpf, links = text.index("  - name: LPF"), text.index("links:")
+    text = (
+        text[:lpf]
+        + "  - name: LPF\n    mass_kg: 280.0\n    srp_area_m2: 3.0\n    reflectivity: 1.8\n"
+        "    trajectory: {oem: truth.oem, object: LPF}\n\n" + text[links:]
+    ).replace(
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}",
+        "  process_noise: {form: paper, sigma_m_s2: 0.0}\n"
+        "  dynamics: {reflectivity_strategy: estimated}",
+    )
+    with pytest.raises(ScenarioError) as info:
+        reflectivity_settings(load_scenario_text(text, source="e.yaml"))
+    (issue,) = info.value.issues
+    assert issue.key_path == "filter.dynamics.reflectivity_strategy"
+    assert "OEM truth for LPF" in issue.got and issue.line == _line_of(text, "  dynamics: {")
