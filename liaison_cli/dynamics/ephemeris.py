@@ -366,7 +366,7 @@ class EphemerisSystem:
 
 #: How far below ``cos(a + b)`` the cosine of the discs' separation must be for
 #: :func:`conical_fraction_gradient` to take full sun without evaluating ``a``, ``b``, ``c``.
-_FULL_SUN_MARGIN = 1e-10
+FULL_SUN_MARGIN = 1e-10
 
 
 @numba.njit(cache=True, inline="always")
@@ -395,7 +395,7 @@ def conical_fraction_gradient(dx, dy, dz, sx, sy, sz, body_radius, sun_radius):
     # full sun without the inverse trigonometry: c > a + b <=> cos c < cos(a + b), with a
     # margin (1e-10 in cos, >= 1e-10 rad) far above the rounding of either side
     cos_ab = math.sqrt((1.0 - sin_a * sin_a) * (1.0 - sin_b * sin_b)) - sin_a * sin_b
-    if cos_c < cos_ab - _FULL_SUN_MARGIN:
+    if cos_c < cos_ab - FULL_SUN_MARGIN:
         return 1.0, 0.0, 0.0, 0.0
     a = math.asin(sin_a)
     b = math.asin(sin_b)

@@ -21,6 +21,7 @@ from liaison_cli.dynamics.ephemeris import (
     ephemeris_acceleration_partials,
     ephemeris_parameter_partials,
 )
+from liaison_cli.dynamics.shadow_regions import ephemeris_region
 
 
 @numba.njit(cache=True, inline="always")
@@ -44,3 +45,13 @@ def model_parameter_partials(model_id, t, y, params, param_index, dadp):
         ephemeris_parameter_partials(t, y, params, param_index, dadp)
     else:
         dadp[:, :] = np.nan
+
+
+@numba.njit(cache=True, inline="always")
+def model_region(model_id, t, y, params):
+    """The piece of model ``model_id``'s state space that ``(t, y)`` lies in, on which its
+    acceleration is smooth (an int; the ephemeris' shadow regions, dynamics/shadow_regions.py;
+    0 everywhere for a smooth model): the adaptive integrator ends a step where it changes."""
+    if model_id == EPHEMERIS_MODEL_ID:
+        return ephemeris_region(t, y, params)
+    return 0

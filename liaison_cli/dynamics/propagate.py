@@ -36,7 +36,11 @@ import numba
 import numpy as np
 
 from liaison_cli.dynamics import dop853_tableau as _dop853
-from liaison_cli.dynamics.kernels import model_acceleration, model_parameter_partials
+from liaison_cli.dynamics.kernels import (
+    model_acceleration,
+    model_parameter_partials,
+    model_region,
+)
 from liaison_cli.dynamics.model import Dynamics, parameter_columns
 from liaison_cli.errors import InputError, PropagationError
 
@@ -280,10 +284,70 @@ def _dense_evaluate(F, y_old, x, out):
         out[i] = v + y_old[i]
 
 
+#: A region change (kernels.model_region) is located to this fraction of its step, and the
+#: retaken step ends this much further on: past the change even where the dense output the
+#: bisection reads is a little off the step's end (a step that straddles a change by 1e-7 of
+#: itself commits an error of order its square: nothing).
+_EVENT_TOLERANCE = 1e-12
+_EVENT_MARGIN = 1e-7
+
+
+@numba.njit(cache=True)
+def _locate_region_change(model, t_old, y_old, x_hi, h, region, ws):
+    """Return the step fraction in ``(0, x_hi]`` just past the region change (the dense output
+    ``ws.F`` of the step ``h`` from ``(t_old, y_old)`` in region ``region`` at ``t_old``, in
+    another at the fraction ``x_hi``): bisection to :data:`_EVENT_TOLERANCE`."""
+    lo, hi = 0.0, x_hi
+    while hi - lo > _EVENT_TOLERANCE:
+        x = 0.5 * (lo + hi)
+        _dense_evaluate(ws.F, y_old, x, ws.y_old)
+        if model_region(model.model_id, t_old + x * h, ws.y_old, model.params) == region:
+            lo = x
+        else:
+            hi = x
+    return hi
+
+
+@numba.njit(cache=True)
+def _region_change(model, t, tc, y, t_new, step, direction, k, region, changed, with_stm, ws):
+    """``(x, have_dense)``: the fraction of the step just taken (``tc`` -> ``t_new``,
+    ``ws.y_new`` its end) just past its first region change (kernels.model_region), or 2.0
+    when it stays in ``region``: at its end (``changed``: it is in another) and at the output
+    times ``t[k:]`` inside it, where the dense output would be evaluated; ``have_dense``:
+    ``ws.F`` holds the step's dense output."""
+    h = direction * step
+    x_hi = 2.0
+    have_dense = False
+    if changed:
+        x_hi = 1.0
+        _dense_coefficients(model, tc, y, ws.y_new, h, with_stm, ws)
+        have_dense = True
+    else:
+        while k < t.shape[0] and (t[k] - t_new) * direction < 0.0:
+            if not have_dense:
+                _dense_coefficients(model, tc, y, ws.y_new, h, with_stm, ws)
+                have_dense = True
+            x = (t[k] - tc) / h
+            _dense_evaluate(ws.F, y, x, ws.y_old)
+            if model_region(model.model_id, t[k], ws.y_old, model.params) != region:
+                x_hi = x
+                break
+            k += 1
+    if x_hi > 1.0:
+        return x_hi, have_dense
+    return _locate_region_change(model, tc, y, x_hi, h, region, ws), have_dense
+
+
 @numba.njit(cache=True)
 def integrate_adaptive(model, y, t, h, rtol, atol, max_steps, with_stm, out, ws):
     """Integrate ``y`` from ``t[0]`` to ``t[-1]`` with adaptive DOP853 steps, writing the state
     at every ``t[k]`` into ``out[k]`` from the dense output (exact at ``t[-1]``).
+
+    A step that leaves the region it starts in (kernels.model_region: the ephemeris' shadow
+    edges, where the acceleration is not smooth), at its end or at an output time inside
+    it, is retaken to end just past the change (located on its dense output); so each step,
+    and each interpolation, lies within one smooth piece (docs/design/propagator.md,
+    "Events").
 
     ``model`` is a :data:`KernelModel`, ``ws`` a :data:`Workspace` (``K`` (16, n), ``F``
     (7, n)). Returns ``(status, t_failed)``.
@@ -301,12 +365,15 @@ def integrate_adaptive(model, y, t, h, rtol, atol, max_steps, with_stm, out, ws)
     h = abs(h)
     min_step = 10.0 * np.finfo(np.float64).eps * max(abs(t[0]), abs(t_end), 1.0)
     _rates(model, tc, y, K[0], with_stm, ws.acc, ws.dadr, ws.dadv, ws.dadp)
+    region = model_region(model.model_id, tc, y, model.params)
+    event_step = 0.0  # > 0: the step to a located region change, being retaken
+    h_resume = h
     k = 1
     steps = 0
     while k < n_times:
         remaining = abs(t_end - tc)
-        last = h >= remaining
-        step = remaining if last else h
+        last = event_step == 0.0 and h >= remaining
+        step = event_step if event_step > 0.0 else (remaining if last else h)
         if step < min_step:
             return STATUS_STEP_UNDERFLOW, tc
         _dop853_step(model, tc, y, direction * step, with_stm, ws)
@@ -318,9 +385,18 @@ def integrate_adaptive(model, y, t, h, rtol, atol, max_steps, with_stm, out, ws)
             return STATUS_NOT_FINITE, tc
         if err >= 1.0:
             h = step * max(_MIN_FACTOR, _SAFETY * err**_ERROR_EXPONENT)
+            event_step = 0.0  # the change is located again on the smaller step
             continue
         t_new = t_end if last else tc + direction * step
+        r_new = model_region(model.model_id, t_new, y_new, model.params)
         have_dense = False
+        if event_step == 0.0:
+            x, have_dense = _region_change(
+                model, t, tc, y, t_new, step, direction, k, region, r_new != region, with_stm, ws
+            )
+            if x + _EVENT_MARGIN < 1.0:  # else the change is at the step's end: taken as is
+                event_step, h_resume = (x + _EVENT_MARGIN) * step, step
+                continue
         while k < n_times and (t[k] - t_new) * direction <= 0.0:
             if t[k] == t_new:
                 for i in range(n):
@@ -337,6 +413,10 @@ def integrate_adaptive(model, y, t, h, rtol, atol, max_steps, with_stm, out, ws)
             y[i] = y_new[i]
             K[0, i] = K[_N_STAGES, i]
         tc = t_new
+        region = r_new
+        if event_step > 0.0:  # past the change: back to the step size it interrupted
+            event_step, h = 0.0, h_resume
+            continue
         factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**_ERROR_EXPONENT)
         h = step * factor
     return STATUS_OK, tc
