@@ -136,7 +136,12 @@ filter:
   # truth has no dynamics error (paper: "there is no error in the dynamics"), so Q = 0 is the
   # consistent choice; paper_process_noise.yaml shows the paper-like conservative filter.
   process_noise: {form: paper, sigma_m_s2: 0.0}
-  substeps: 1                       # one 8th-order DOP853 step per 60 s interval
+  # Four 8th-order DOP853 steps of 15 s per 60 s interval, not one: at 3 m ranging LPF's
+  # converged 1-sigma (0.06 mm/s) is small enough that one 60 s step across a shadow edge
+  # (where the conical shadow's derivative jumps) is visibly off: NEES after day 6 41.5 with
+  # 1 substep, 12.65 with 2, 11.72 with 4 (bounds 11.06-12.98; docs/design/ephemeris.md,
+  # "Shadow edges"). ephemeris.yaml's 100 m ranging needs only 1.
+  substeps: 4
 bias:
   strategy: neglected               # no bias in the measurements of the baseline
 monte_carlo:

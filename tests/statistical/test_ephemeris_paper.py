@@ -25,7 +25,7 @@ def test_hfmres_meets_the_papers_bounds_and_is_consistent():
     result = run_campaign(setup)
     s = result.summary
     assert s.diverged_runs == 0
-    # truth and filter share the model: NEES after day 6 inside its 95 % bounds (11.41)
+    # truth and filter share the model: NEES after day 6 inside its 95 % bounds (11.46)
     assert s.consistency.nees_inside, (s.consistency.nees_mean, s.consistency.nees_bounds)
     assert s.consistency.nis_inside
     lumio, lpf = s.spacecraft["LUMIO"], s.spacecraft["LPF"]
@@ -65,3 +65,23 @@ def test_filter_without_srp_is_inconsistent_unless_compensated():
     compensated = run_campaign(setup).summary
     # generous SNC (1e-5 m/s^2) covers the error: NEES below its upper bound (2.2)
     assert compensated.consistency.nees_mean < compensated.consistency.nees_bounds[1]
+
+
+@pytest.mark.slow
+def test_pn_ranging_is_consistent_across_the_shadow_edges():
+    """ephemeris_pn.yaml (3 m ranging, LPF converged to 0.06 mm/s 1-sigma) crosses the Moon's
+    shadow 18 times in 14 days. With the truth's steps ending on the shadow's edges
+    (dynamics/shadow_regions.py) and four filter steps per 60 s the filter is consistent
+    (100 runs: NEES 11.72 after day 6, bounds 11.06-12.98); before, the truth's dense output
+    across the edges gave NEES 159 and LPF's velocity error 1.7 times its 1-sigma, and one
+    filter step per 60 s gives 41.5 (docs/design/ephemeris.md, "Shadow edges"). 40 runs here:
+    NEES 11.95 (bounds 10.53-13.56), LPF 0.0592 mm/s against 0.0592."""
+    text = PAPER.with_name("ephemeris_pn.yaml").read_text().replace("runs: 100 ", "runs: 40 ")
+    setup, _ = assemble_campaign(load_scenario_text(text))
+    s = run_campaign(setup).summary
+    assert s.diverged_runs == 0
+    assert s.consistency.nees_inside, (s.consistency.nees_mean, s.consistency.nees_bounds)
+    assert s.consistency.nis_inside
+    lpf = s.spacecraft["LPF"]
+    # the converged velocity error is its 1-sigma (0.0591 and 0.0592 mm/s with 100 runs)
+    assert lpf.velocity_rms_after_m_s < 1.1 * lpf.velocity_sigma_rms_after_m_s
