@@ -140,7 +140,8 @@ filter:
   # converged 1-sigma (0.06 mm/s) is small enough that one 60 s step across a shadow edge
   # (where the conical shadow's derivative jumps) is visibly off: NEES after day 6 41.5 with
   # 1 substep, 12.65 with 2, 11.72 with 4 (bounds 11.06-12.98; docs/design/ephemeris.md,
-  # "Shadow edges"). ephemeris.yaml's 100 m ranging needs only 1.
+  # "Shadow edges"); the campaign takes twice the time (23 s against 11.5 s). ephemeris.yaml's
+  # 100 m ranging needs only 1.
   substeps: 4
 bias:
   strategy: neglected               # no bias in the measurements of the baseline
