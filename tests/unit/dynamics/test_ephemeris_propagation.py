@@ -4,7 +4,6 @@ against finite differences, with and without shadows."""
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 from ephemeris_reference import (
@@ -260,15 +259,14 @@ def test_ephemeris_lanes_kernel_equals_the_scalar_derivatives_bit_for_bit(shadow
         np.testing.assert_array_equal(got[lane], dy, err_msg=f"lane {lane}")
 
 
-@numba.njit(cache=True)
 def _lanes_step(model_id, rows, states_nd, h, n_steps):
     """One integrate_fixed_lanes call from ``states_nd`` (LANES, 6), STMs from the identity,
-    lane ``l`` with ``rows[l]``; returns (LANES, 42)."""
-    y = np.zeros(42 * LANES)
-    for lane in range(LANES):
-        for i in range(6):
-            y[i * LANES + lane] = states_nd[lane, i]
-            y[(6 + 7 * i) * LANES + lane] = 1.0
+    lane ``l`` with ``rows[l]``; returns (LANES, 42). Called from Python (no test-only numba
+    kernel to compile: the filter's compiled integrator is reused)."""
+    y = np.zeros((42, LANES))
+    y[:6] = np.asarray(states_nd, dtype=float).T
+    y[6:42] = np.eye(6).reshape(36, 1)
+    y = y.reshape(-1)
     K = np.empty((13, 42 * LANES))
     S = np.zeros(LANE_SCRATCH_SIZE)
     integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, False, K, S)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import numba
 import numpy as np
 import pytest
 from ephemeris_reference import lpf_state, lumio_state, paper_epoch_tdb
@@ -96,15 +95,14 @@ LANE_SURFACES = tuple(
 )
 
 
-@numba.njit(cache=True)
 def _lanes_with_cr(model_id, rows, states_nd, h, n_steps):
     """One integrate_fixed_lanes call with the Cr column from ``states_nd`` (LANES, 6): STMs
-    from the identity, columns from zero; returns (LANES, 48)."""
-    y = np.zeros(48 * LANES)
-    for lane in range(LANES):
-        for i in range(6):
-            y[i * LANES + lane] = states_nd[lane, i]
-            y[(6 + 7 * i) * LANES + lane] = 1.0
+    from the identity, columns from zero; returns (LANES, 48). Called from Python (no
+    test-only numba kernel to compile: the filter's compiled integrator is reused)."""
+    y = np.zeros((48, LANES))
+    y[:6] = np.asarray(states_nd, dtype=float).T
+    y[6:42] = np.eye(6).reshape(36, 1)
+    y = y.reshape(-1)
     K = np.empty((13, 48 * LANES))
     S = np.zeros(LANE_SCRATCH_SIZE)
     integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, True, K, S)
