@@ -581,13 +581,22 @@ def bench_dask(repeats: int, which: str, n_cases: int, runs: int) -> list[tuple[
                 f"runs: {runs}\naxes:\n  links[0].sigma.range_m: [{sigmas}]\n"
             )
             what = f"{n_cases} cases x {runs} runs x 14 days"
+        load_before = os.getloadavg()[0]
         times = _sweep_wall_times(sweep, configs, repeats, tmp)
     pool, dask = (statistics.median(times[label]) for label, _ in configs)
+    fastest = [min(times[label]) for label, _ in configs]
+    for label, _ in configs:  # the spread, and how busy the machine was
+        print(f"  {label}: " + ", ".join(f"{t:.2f}" for t in times[label]) + " s")
+    print(f"  load average (1 min) {load_before:.2f} before, {os.getloadavg()[0]:.2f} after")
     return [
         (f"{what}, {configs[0][0]}", pool, "1x (baseline)"),
-        (f"  fastest of {repeats}", min(times[configs[0][0]]), ""),
+        (f"  fastest of {repeats}", fastest[0], ""),
         (f"{what}, {configs[1][0]}", dask, f"{100.0 * (dask / pool - 1.0):+.0f} % overhead"),
-        (f"  fastest of {repeats}", min(times[configs[1][0]]), ""),
+        (
+            f"  fastest of {repeats}",
+            fastest[1],
+            f"{100.0 * (fastest[1] / fastest[0] - 1.0):+.0f} %",
+        ),
     ]
 
 

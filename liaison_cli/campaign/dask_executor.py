@@ -5,10 +5,11 @@ docs/design/distributed.md), the third :class:`~liaison_cli.campaign.executors.E
 One Dask task per case (the case's task: its scenario text, which holds its seed and runs),
 submitted to a scheduler (``tcp://host:8786``: ``dask scheduler``, Kubernetes, SLURM through
 dask-jobqueue, Coiled ...) or to a ``LocalCluster`` of N worker processes started here
-(``local:N``); outcomes are gathered as they complete (``as_completed``) and yielded in the
-caller's thread, which alone writes files. Workers report the start and the runs of their case
-as Dask events on a topic owned by the run (``Worker.log_event`` -> ``Client.subscribe_topic``),
-drained in the caller's thread: no module global, no shared queue.
+(``local:N``); outcomes are gathered as they complete (each task's done callback) and yielded
+in the caller's thread, which alone writes files. Workers report the start and the runs of
+their case as Dask events on a topic owned by the run (``Worker.log_event`` ->
+``Client.subscribe_topic``); events and ends go to one queue of the run, on which the caller's
+thread waits: no module global, no polling interval.
 
 Workers are set up by :class:`LiaisonWorkerPlugin` (numba threads per case; the numba cache is
 the per-user one liaison's import chooses on the worker, docs/design/numba.md), and checked
@@ -29,6 +30,7 @@ import contextlib
 import logging
 import queue as queue_module
 import re
+import threading
 import time
 import uuid
 from collections.abc import Iterator, Sequence
@@ -55,8 +57,8 @@ from liaison_cli.errors import InputError, LiaisonError
 PLUGIN_NAME = "liaison-worker"
 #: How often the worker count is asked of the scheduler during a run, s.
 _LANES_POLL_S = 2.0
-#: How long the iterating thread sleeps when nothing has happened, s.
-_IDLE_S = 0.05
+#: What a task's done callback puts on the run's event queue in place of a timestamp.
+_ENDED = object()
 #: ``local`` or ``local:N``.
 _LOCAL = re.compile(r"local(?::(?P<n>[0-9]+))?")
 #: What a scheduler address looks like (Dask's comm schemes).
@@ -213,6 +215,9 @@ class DaskExecutor:
         scientific failure: those are failed outcomes, never retried), >= 0.
     connect_timeout_s : float
         How long to try to reach the scheduler, s.
+    background_close : bool
+        With ``local[:N]``: finish the cluster's shutdown in a background thread after the
+        iteration, until :meth:`close` (see Notes); by default the iteration waits for it.
 
     Notes
     -----
@@ -222,7 +227,11 @@ class DaskExecutor:
     ``allowed_failures`` is set to ``retries`` as well). Dask workers should have one thread
     each (``dask worker --nthreads 1``): a case is a whole campaign, numba's threads are what
     parallelises it. Ending the iteration early cancels the cases not finished; a case a
-    remote worker is computing then ends there and its result is dropped.
+    remote worker is computing then ends there and its result is dropped. With
+    ``background_close`` (``liaison sweep``), a local cluster's shutdown, begun as the
+    iteration ends (its workers take no case after), finishes in a background thread while the
+    caller goes on (merges its results): :meth:`close` waits for it, and so does the
+    interpreter's exit (not a daemon thread).
     """
 
     def __init__(
@@ -232,6 +241,7 @@ class DaskExecutor:
         threads: int = 1,
         retries: int = 2,
         connect_timeout_s: float = 8.0,
+        background_close: bool = False,
     ):
         self.address, self.n_local = parse_scheduler(scheduler)
         _check_count("threads", threads)
@@ -241,7 +251,9 @@ class DaskExecutor:
         self.threads = threads
         self.retries = retries
         self.connect_timeout_s = float(connect_timeout_s)
+        self.background_close = bool(background_close)
         self._lanes = self.n_local or 1
+        self._closing: threading.Thread | None = None
 
     def __repr__(self) -> str:
         return f"DaskExecutor({self.scheduler!r}, threads={self.threads}, retries={self.retries})"
@@ -272,36 +284,33 @@ class DaskExecutor:
         if not tasks:
             return
         with self._client() as client:
-            yield from _DaskRun(self, client, tasks, work, on_progress, on_start, on_lanes).run()
+            run = _DaskRun(self, client, tasks, work, on_progress, on_start, on_lanes)
+            yield from run.run(set_up=self.address is None)
+
+    def close(self) -> None:
+        """Wait until the last run's local cluster is shut down (``background_close``); at
+        once if there is none. Called again, nothing to do."""
+        closing, self._closing = self._closing, None
+        if closing is not None:
+            closing.join()
 
     @contextlib.contextmanager
     def _client(self) -> Iterator[Any]:
         if self.address is None:
-            import os
-
-            import dask
-
-            n_workers = self.n_local or len(os.sched_getaffinity(0))
-            # Forked workers are ready at once (this process's imports; no numba thread has
-            # started here), where spawned ones import distributed, numpy, numba and liaison
-            # again: on the CI sweep that was most of the overhead over the local pool
-            # (docs/design/distributed.md). A worker that dies later is spawned again.
-            method = "fork" if _fork_context() is not None else "spawn"
-            with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-                cluster = distributed.LocalCluster(
-                    n_workers=n_workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                    scheduler_kwargs={"allowed_failures": self.retries},
-                )
+            self.close()  # a previous run's cluster
+            cluster = _start_local_cluster(self.n_local, self.retries, self.threads)
             try:
                 with distributed.Client(cluster) as client:
-                    client.wait_for_workers(n_workers, timeout=120)
+                    client.wait_for_workers(len(cluster.workers), timeout=120)
                     yield client
             finally:
-                cluster.close()
+                # 60-130 ms: the nannies wait for their worker processes to exit
+                self._closing = threading.Thread(
+                    target=cluster.close, name="liaison-dask-close", daemon=False
+                )
+                self._closing.start()
+                if not self.background_close:
+                    self.close()
             return
         try:
             client = distributed.Client(self.address, timeout=self.connect_timeout_s)
@@ -315,6 +324,44 @@ class DaskExecutor:
             yield client
         finally:
             client.close()
+
+
+def _start_local_cluster(n_local: int | None, retries: int, numba_threads: int) -> Any:
+    """Start a ``LocalCluster`` of ``n_local`` (default: the CPUs) worker processes of one
+    Dask thread, each set up by :class:`LiaisonWorkerPlugin` as it starts.
+
+    Its fixed cost is what ``local:N`` adds to a sweep on one machine
+    (docs/design/distributed.md, "Overhead of Dask on one machine"), hence:
+
+    * the workers are forked (Linux, while this process has started no numba thread, as the
+      local pool's are): ready at once, where spawned ones import distributed, numpy, numba and
+      liaison again. A worker that dies later is spawned again (Dask's default).
+    * Dask's version report (``distributed.versions.get_versions``: package metadata read from
+      disk, 20-140 ms) is made here first, so that the forked workers and the scheduler in this
+      process find it cached instead of making it three times at once on registration.
+    * the plugin is given to the workers as they start (``Worker(plugins=...)``, in each
+      process in parallel; replacements get it too) instead of registered after a round trip;
+      and the workers, forks or spawns of this very process, are not asked for their identity
+      before the cases: each case still checks it (:class:`_OnWorker`).
+    """
+    import os
+
+    import dask
+    from distributed.versions import get_versions
+
+    n_workers = n_local or len(os.sched_getaffinity(0))
+    method = "fork" if _fork_context() is not None else "spawn"
+    get_versions()
+    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        return distributed.LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            scheduler_kwargs={"allowed_failures": retries},
+            plugins={LiaisonWorkerPlugin(numba_threads)},
+        )
 
 
 class _DaskRun:
@@ -342,13 +389,18 @@ class _DaskRun:
         self._ended: set[str] = set()
         self._lanes_seen = -1
 
-    def run(self) -> Iterator[CaseOutcome]:
+    def run(self, *, set_up: bool = False) -> Iterator[CaseOutcome]:
+        """Yield the outcomes; ``set_up``: the workers have the plugin already (a local
+        cluster's, given it as they started) and need no identity check before the cases."""
         client, executor = self._client, self._executor
         identity = worker_identity()
-        self._check_workers(identity)
-        client.register_plugin(LiaisonWorkerPlugin(executor.threads), name=PLUGIN_NAME)
+        if not set_up:
+            self._check_workers(identity)
+            client.register_plugin(LiaisonWorkerPlugin(executor.threads), name=PLUGIN_NAME)
         run_id = uuid.uuid4().hex[:12]
         topic = f"liaison-sweep-{run_id}"
+        # One queue for the workers' events and the tasks' ends: the loop below sleeps until
+        # either comes (no polling interval between a case's end and its outcome).
         client.subscribe_topic(topic, self._events.put)
         runner = _OnWorker(self._work, topic, identity, executor.threads)
         futures = {
@@ -362,31 +414,32 @@ class _DaskRun:
             for i, task in enumerate(self._tasks)
         }
         by_name = {task.name: future for future, task in futures.items()}
-        completed = distributed.as_completed(list(futures))
+        for future in futures:
+            future.add_done_callback(lambda f: self._events.put((_ENDED, f)))
         last_poll = -float("inf")
         try:
             while len(self._ended) < len(self._tasks):
                 if time.monotonic() - last_poll >= _LANES_POLL_S:
                     last_poll = time.monotonic()
                     self._poll_lanes()
-                stopped = self._drain_events(by_name)
-                batch = completed.next_batch(block=False)
-                if not batch and not stopped:
-                    time.sleep(_IDLE_S)
-                    continue
+                wait_s = max(0.0, last_poll + _LANES_POLL_S - time.monotonic())
+                stopped, ended = self._drain_events(by_name, wait_s=wait_s)
                 for outcome in stopped:
                     yield outcome
-                for future in batch:
+                for future in ended:
                     task = futures[future]
                     if task.name in self._ended:
                         continue
                     outcome = self._outcome(future, task)
                     future.release()  # the worker's copy goes once we hold ours
-                    self._drain_events(by_name)  # its start before its end
+                    stopped, later = self._drain_events(by_name)  # its start before its end
+                    ended.extend(later)
                     self._ended.add(task.name)
                     if task.name not in self._attempts and self._on_start is not None:
                         self._on_start(task.name)
                     yield outcome
+                    for outcome in stopped:
+                        yield outcome
         finally:
             client.unsubscribe_topic(topic)
             pending = [f for f, t in futures.items() if t.name not in self._ended]
@@ -417,26 +470,43 @@ class _DaskRun:
             if self._on_lanes is not None:
                 self._on_lanes(n)
 
-    def _drain_events(self, by_name: dict[str, Any]) -> list[CaseOutcome]:
-        """Report the workers' events; return failed outcomes of cases out of attempts."""
-        stopped = []
-        while not self._events.empty():
-            _, message = self._events.get()
-            name = message.get("name")
-            if name in self._ended or name not in by_name:
-                continue
-            if message["event"] == "start":
-                self._attempts[name] = attempts = self._attempts.get(name, 0) + 1
-                if attempts > 1 + self._executor.retries:  # the scheduler would go on
-                    self._client.cancel([by_name[name]])
-                    self._ended.add(name)
-                    stopped.append(_died(name, attempts - 1))
-                    continue
-                if self._on_start is not None:
-                    self._on_start(name)
-            elif message["event"] == "progress" and self._on_progress is not None:
-                self._on_progress(name, message["done"], message["total"])
-        return stopped
+    def _drain_events(
+        self, by_name: dict[str, Any], *, wait_s: float = 0.0
+    ) -> tuple[list[CaseOutcome], list[Any]]:
+        """Report the workers' events (waiting up to ``wait_s`` for the first); return failed
+        outcomes of cases out of attempts, and the futures that ended."""
+        stopped: list[CaseOutcome] = []
+        ended: list[Any] = []
+        try:
+            item = self._events.get(timeout=wait_s) if wait_s > 0 else self._events.get_nowait()
+        except queue_module.Empty:
+            return stopped, ended
+        while True:
+            stamp, message = item
+            if stamp is _ENDED:
+                ended.append(message)
+            else:
+                self._event(message, by_name, stopped)
+            try:
+                item = self._events.get_nowait()
+            except queue_module.Empty:
+                return stopped, ended
+
+    def _event(self, message: dict, by_name: dict[str, Any], stopped: list[CaseOutcome]) -> None:
+        name = message.get("name")
+        if name in self._ended or name not in by_name:
+            return
+        if message["event"] == "start":
+            self._attempts[name] = attempts = self._attempts.get(name, 0) + 1
+            if attempts > 1 + self._executor.retries:  # the scheduler would go on
+                self._client.cancel([by_name[name]])
+                self._ended.add(name)
+                stopped.append(_died(name, attempts - 1))
+                return
+            if self._on_start is not None:
+                self._on_start(name)
+        elif message["event"] == "progress" and self._on_progress is not None:
+            self._on_progress(name, message["done"], message["total"])
 
     def _outcome(self, future: Any, task: CaseTask) -> CaseOutcome:
         """The case's outcome, or a failed one for a task the cluster could not complete."""

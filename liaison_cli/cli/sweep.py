@@ -9,7 +9,7 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -41,6 +41,9 @@ from liaison_cli.results.sweep_file import (
     write_sweep,
 )
 from liaison_cli.scenario.sweep_reader import Sweep, load_sweep, prepare_case
+
+if TYPE_CHECKING:  # distributed is optional: imported only for --scheduler
+    from liaison_cli.campaign.dask_executor import DaskExecutor
 
 #: Exit code of an interrupted sweep (128 + SIGINT, as a shell reports it).
 _EXIT_INTERRUPTED = 130
@@ -166,13 +169,17 @@ def sweep(
             spec.check_memory([c.name for c in selected], lanes)
         console.announce_compilation()
         start = time.perf_counter()
-        records, sources, counts = _run(spec, selected, path, workers, threads, overwrite, dask)
-        stored, dropped = _merge(spec, path, records, sources)
-        results = {  # summaries only: the tables need no per-run arrays
-            name: read_overview(path, group=case_group(name))
-            for name in (c.name for c in selected)
-            if stored.record(name).ok
-        }
+        try:
+            records, sources, counts = _run(spec, selected, path, workers, threads, overwrite, dask)
+            stored, dropped = _merge(spec, path, records, sources)
+            results = {  # summaries only: the tables need no per-run arrays
+                name: read_overview(path, group=case_group(name))
+                for name in (c.name for c in selected)
+                if stored.record(name).ok
+            }
+        finally:
+            if dask is not None:  # its local cluster was shutting down meanwhile
+                dask.close()
     failed = [stored.record(c.name) for c in selected if not stored.record(c.name).ok]
     if json_output:
         cases = {}
@@ -215,7 +222,7 @@ def sweep(
 
 def _dask_executor(
     scheduler: str | None, workers: int | None, threads: int | None, retries: int
-) -> Executor | None:
+) -> DaskExecutor | None:
     """The ``DaskExecutor`` of ``--scheduler`` (None without it); a clear error when the
     optional ``distributed`` is not installed or ``--workers`` is given too."""
     if scheduler is None:
@@ -227,7 +234,7 @@ def _dask_executor(
             param_hint="--workers",
         )
     try:
-        from liaison_cli.campaign.dask_executor import DaskExecutor
+        executor_class = _import_dask_executor()
     except ImportError as exc:
         raise typer.BadParameter(
             f"--scheduler needs Dask's distributed ({exc}); install it with "
@@ -235,9 +242,34 @@ def _dask_executor(
             param_hint="--scheduler",
         ) from None
     try:
-        return DaskExecutor(scheduler, threads=threads or 1, retries=retries)
+        # the cluster shuts down while this process merges the results (closed in sweep())
+        return executor_class(
+            scheduler, threads=threads or 1, retries=retries, background_close=True
+        )
     except InputError as exc:
         raise typer.BadParameter(str(exc), param_hint="--scheduler") from None
+
+
+def _import_dask_executor() -> type:
+    """``DaskExecutor``, whose module imports distributed, without jinja2.
+
+    Importing dask imports jinja2 (``dask.widgets``: the HTML views of notebooks), 0.1-0.2 s
+    of the 0.3-0.45 s distributed takes to import, which a command pays before its cluster
+    can start and never uses; hidden while dask imports, ``dask.widgets`` keeps its fallback
+    (an HTML view would raise ImportError). Only where neither is imported yet, and only in
+    this process (a command, not a notebook); jinja2 stays importable after.
+    """
+    import sys
+
+    hide = "jinja2" not in sys.modules and "dask" not in sys.modules
+    if hide:
+        sys.modules["jinja2"] = None  # type: ignore[assignment]  # "import jinja2" fails
+    try:
+        from liaison_cli.campaign.dask_executor import DaskExecutor
+    finally:
+        if hide and sys.modules.get("jinja2", False) is None:
+            del sys.modules["jinja2"]
+    return DaskExecutor
 
 
 def _run(
