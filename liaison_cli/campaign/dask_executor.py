@@ -343,6 +343,11 @@ def _start_local_cluster(n_local: int | None, retries: int, numba_threads: int) 
       process in parallel; replacements get it too) instead of registered after a round trip;
       and the workers, forks or spawns of this very process, are not asked for their identity
       before the cases: each case still checks it (:class:`_OnWorker`).
+    * the workers' statistical profiler (a stack sample every 10 ms, for the dashboard's
+      profile plots: no dashboard here) is off, and the event loops' health check (a 20 ms
+      tick, for a warning the silenced logs would not show) runs every second. Each of them
+      takes the worker's GIL from the thread computing the case; on a busy machine, where the
+      thread holding the GIL is often preempted, that cost the CI sweep about a second.
     """
     import os
 
@@ -352,7 +357,12 @@ def _start_local_cluster(n_local: int | None, retries: int, numba_threads: int) 
     n_workers = n_local or len(os.sched_getaffinity(0))
     method = "fork" if _fork_context() is not None else "spawn"
     get_versions()
-    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+    settings = {
+        "distributed.worker.multiprocessing-method": method,
+        "distributed.worker.profile.enabled": False,
+        "distributed.admin.tick.interval": "1s",
+    }
+    with dask.config.set(settings):  # the workers inherit it
         return distributed.LocalCluster(
             n_workers=n_workers,
             threads_per_worker=1,
