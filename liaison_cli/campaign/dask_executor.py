@@ -346,8 +346,9 @@ def _start_local_cluster(n_local: int | None, retries: int, numba_threads: int) 
     * the workers' statistical profiler (a stack sample every 10 ms, for the dashboard's
       profile plots: no dashboard here) is off, and the event loops' health check (a 20 ms
       tick, for a warning the silenced logs would not show) runs every second. Each of them
-      takes the worker's GIL from the thread computing the case; on a busy machine, where the
-      thread holding the GIL is often preempted, that cost the CI sweep about a second.
+      takes the worker's GIL from the thread computing the case, which on a busy machine
+      waits while the preempted holder gets a core back (with both off, the CI sweep's median
+      was 5.6 s instead of 6.7 s, one run of 5 alternated repeats at a load of 3.5-3.9).
     """
     import os
 
