@@ -50,6 +50,7 @@ from liaison_cli.campaign.executors import (
     _check_count,
     _fork_context,
     _limit_numba_threads,
+    _watch_parent,
 )
 from liaison_cli.errors import InputError, LiaisonError
 
@@ -148,13 +149,21 @@ class LiaisonWorkerPlugin(WorkerPlugin):
     while no parallel kernel has launched it yet, and keeps the worker's identity; each case
     then limits its own thread's parallel regions to ``numba_threads`` (numba's count is per
     thread) and checks the identity against the client's.
+
+    ``watch_parent`` (a ``local:N`` cluster's workers, processes of the client): the worker
+    also ends when the client does, however it ends. Distributed's own check (a pipe from the
+    parent) misses it with forked workers, each of which holds copies of the others' pipe
+    ends: a SIGKILLed client could leave both workers running (seen in a full test run,
+    tests/cluster/test_dask_sweep.py). A daemon thread polls the parent pid every 0.5 s, as
+    the local pool's workers do (campaign/executors.py ``_die_with_parent``).
     """
 
     name = PLUGIN_NAME
     idempotent = False
 
-    def __init__(self, numba_threads: int):
+    def __init__(self, numba_threads: int, *, watch_parent: bool = False):
         self.numba_threads = int(numba_threads)
+        self.watch_parent = bool(watch_parent)
         self.identity: dict[str, str] = {}
         self.numba_cache_dir = ""
 
@@ -168,6 +177,15 @@ class LiaisonWorkerPlugin(WorkerPlugin):
             config.reload_config()
         self.identity = worker_identity()
         self.numba_cache_dir = os.environ.get("NUMBA_CACHE_DIR", "")
+        if self.watch_parent:
+            import threading
+
+            threading.Thread(
+                target=_watch_parent,
+                args=(os.getppid(),),
+                name="liaison-parent-watch",
+                daemon=True,
+            ).start()
 
 
 @dataclass(frozen=True, slots=True)
@@ -371,7 +389,7 @@ def _start_local_cluster(n_local: int | None, retries: int, numba_threads: int) 
             dashboard_address=None,
             silence_logs=logging.ERROR,
             scheduler_kwargs={"allowed_failures": retries},
-            plugins={LiaisonWorkerPlugin(numba_threads)},
+            plugins={LiaisonWorkerPlugin(numba_threads, watch_parent=True)},
         )
 
 
