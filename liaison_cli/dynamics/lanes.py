@@ -493,11 +493,15 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, with_c
     if model_id == EPHEMERIS_MODEL_ID:
         _ephemeris_lanes_setup(params, S)
     for _ in range(n_steps):
-        for m in range(nw):
-            S[_LANE_IN + m] = y[m]
-        _lanes_stage(model_id, t, S, params, with_stm, with_cr, K, 0, nw)
-        for s in range(1, _N_STAGES):
-            _stage_sum(S, y, K, h, s, nw)
+        # one call site of _lanes_stage with a run-time stage index: a literal 0 for the
+        # first stage compiled a second version of it (numba types a constant argument as a
+        # literal), ~20 s of every cold compile
+        for s in range(_N_STAGES):
+            if s == 0:
+                for m in range(nw):
+                    S[_LANE_IN + m] = y[m]
+            else:
+                _stage_sum(S, y, K, h, s, nw)
             _lanes_stage(model_id, t + _C[s] * h, S, params, with_stm, with_cr, K, s, nw)
         _stage_sum(y, y, K, h, _N_STAGES, nw)
         t += h

@@ -268,9 +268,11 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
     slot, cr_est, cr_con, b0 = dynamics[5], dynamics[6], dynamics[7], dynamics[8]
     Y, Kst, S, PL = lanes[0], lanes[1], lanes[2], lanes[3]
     n_sc = Phi.shape[1]
-    with_cr = False
+    n_cr = 0  # counted, not or-ed from False: a literal False compiled a second integrator
     for s in range(n_sc):
-        with_cr = with_cr or cr_est[s] >= 0 or cr_con[s] >= 0
+        if cr_est[s] >= 0 or cr_con[s] >= 0:
+            n_cr += 1
+    with_cr = n_cr > 0
     n_par = params.shape[2]
     n_traj = xs.shape[0] * n_sc
     n_batches = (n_traj + LANES - 1) // LANES
