@@ -178,3 +178,21 @@ def write_spk(path: Path, segments) -> None:
             data = np.concatenate([records.ravel(), [init, intlen, 2 + 3 * n_coef, n]])
             summary = (init, init + n * intlen, target, center, 1, 2, 0, 0)
             daf.add_array(f"{center}->{target}".encode(), summary, data)
+
+
+def lanes_step(model_id, rows, states_nd, h, n_steps, *, with_cr=False):
+    """One ``integrate_fixed_lanes`` call from ``states_nd`` (LANES, 6) over ``n_steps`` steps
+    of ``h`` (canonical): STMs from the identity (and, with ``with_cr``, the Cr column from
+    zero), lane ``l`` with ``rows[l]``; returns (LANES, 42) or (LANES, 48). Called from Python:
+    no test-only numba kernel to compile, the filter's compiled integrator is reused."""
+    from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+
+    n = 48 if with_cr else 42
+    y = np.zeros((n, LANES))
+    y[:6] = np.asarray(states_nd, dtype=float).T
+    y[6:42] = np.eye(6).reshape(36, 1)
+    y = y.reshape(-1)
+    K = np.empty((13, n * LANES))
+    S = np.zeros(LANE_SCRATCH_SIZE)
+    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, with_cr, K, S)
+    return y.reshape(n, LANES).T.copy()

@@ -9,6 +9,7 @@ import pytest
 from ephemeris_reference import (
     JplephemBodies,
     has_extended_precision,
+    lanes_step,
     lpf_state,
     lumio_state,
     paper_epoch_tdb,
@@ -25,7 +26,7 @@ from liaison_cli.dynamics.ephemeris import (
     EphemerisSystem,
     SpacecraftSurface,
 )
-from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.dynamics.lanes import LANES
 from liaison_cli.dynamics.propagate import derivatives, propagate
 from liaison_cli.errors import PropagationError
 
@@ -259,20 +260,6 @@ def test_ephemeris_lanes_kernel_equals_the_scalar_derivatives_bit_for_bit(shadow
         np.testing.assert_array_equal(got[lane], dy, err_msg=f"lane {lane}")
 
 
-def _lanes_step(model_id, rows, states_nd, h, n_steps):
-    """One integrate_fixed_lanes call from ``states_nd`` (LANES, 6), STMs from the identity,
-    lane ``l`` with ``rows[l]``; returns (LANES, 42). Called from Python (no test-only numba
-    kernel to compile: the filter's compiled integrator is reused)."""
-    y = np.zeros((42, LANES))
-    y[:6] = np.asarray(states_nd, dtype=float).T
-    y[6:42] = np.eye(6).reshape(36, 1)
-    y = y.reshape(-1)
-    K = np.empty((13, 42 * LANES))
-    S = np.zeros(LANE_SCRATCH_SIZE)
-    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, False, K, S)
-    return y.reshape(42, LANES).T.copy()
-
-
 def test_lanes_integrator_carries_each_lanes_surface():
     """An hour of eight LPF-like lanes with eight surfaces (conical shadow) against the
     fixed-step propagation of each spacecraft with its own model (``propagate``, the same 8
@@ -284,7 +271,7 @@ def test_lanes_integrator_carries_each_lanes_surface():
     scale = system.units.state_scale
     h, n = 3600.0 / system.units.time_s, 8
     rows = system.kernel_params
-    got = _lanes_step(system.model_id, rows, starts / scale, h, n)
+    got = lanes_step(system.model_id, rows, starts / scale, h, n)
     t = np.array([0.0, 3600.0])
     for lane in range(LANES):
         alone = system.for_spacecraft(lane)
@@ -292,7 +279,7 @@ def test_lanes_integrator_carries_each_lanes_surface():
         np.testing.assert_allclose(got[lane, :6] * scale, ref.states[-1], rtol=1e-12, atol=1e-6)
         stm = alone.units.stm_to_si(got[lane, 6:].reshape(6, 6))
         np.testing.assert_allclose(stm, ref.stms[-1], rtol=1e-10, atol=1e-13)
-        same = _lanes_step(system.model_id, np.tile(rows[lane], (LANES, 1)), starts / scale, h, n)
+        same = lanes_step(system.model_id, np.tile(rows[lane], (LANES, 1)), starts / scale, h, n)
         np.testing.assert_array_equal(got[lane], same[lane], err_msg=f"lane {lane}")
     other = propagate(system.for_spacecraft(0), starts[-1], t, steps_per_interval=n).states[-1]
     print(

@@ -10,10 +10,10 @@ import dataclasses
 
 import numpy as np
 import pytest
-from ephemeris_reference import lpf_state, lumio_state, paper_epoch_tdb
+from ephemeris_reference import lanes_step, lpf_state, lumio_state, paper_epoch_tdb
 
 from liaison_cli.dynamics.ephemeris import EphemerisSystem, SpacecraftSurface
-from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
+from liaison_cli.dynamics.lanes import LANES
 from liaison_cli.dynamics.model import parameter_columns
 from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError
@@ -95,20 +95,6 @@ LANE_SURFACES = tuple(
 )
 
 
-def _lanes_with_cr(model_id, rows, states_nd, h, n_steps):
-    """One integrate_fixed_lanes call with the Cr column from ``states_nd`` (LANES, 6): STMs
-    from the identity, columns from zero; returns (LANES, 48). Called from Python (no
-    test-only numba kernel to compile: the filter's compiled integrator is reused)."""
-    y = np.zeros((48, LANES))
-    y[:6] = np.asarray(states_nd, dtype=float).T
-    y[6:42] = np.eye(6).reshape(36, 1)
-    y = y.reshape(-1)
-    K = np.empty((13, 48 * LANES))
-    S = np.zeros(LANE_SCRATCH_SIZE)
-    integrate_fixed_lanes(model_id, rows, y, 0.0, h, n_steps, True, True, K, S)
-    return y.reshape(48, LANES).T.copy()
-
-
 def test_lanes_reflectivity_column_equals_the_one_propagator():
     """Eight LPF-like lanes with eight surfaces, three hours through the Moon's conical shadow:
     the filter's lanes integrator's state, STM and Cr column against the one propagator's
@@ -119,7 +105,7 @@ def test_lanes_reflectivity_column_equals_the_one_propagator():
     starts = x0 + np.outer(np.arange(LANES), [1e3, -2e3, 5e2, 1.0, -0.5, 0.2])
     scale = system.units.state_scale
     h, n = 3 * 3600.0 / system.units.time_s, 24
-    got = _lanes_with_cr(system.model_id, system.kernel_params, starts / scale, h, n)
+    got = lanes_step(system.model_id, system.kernel_params, starts / scale, h, n, with_cr=True)
     t = np.array([0.0, 3 * 3600.0])
     for lane in range(LANES):
         alone = system.for_spacecraft(lane)
@@ -144,7 +130,7 @@ def test_a_crtbp_lane_keeps_a_zero_reflectivity_column():
     crtbp = CrtbpSystem.earth_moon()
     rows = np.tile(crtbp.kernel_params, (LANES, 1))
     states = np.tile([1.1473302, 0.0, -0.15142308, 0.0, -0.21994554, 0.0], (LANES, 1))
-    got = _lanes_with_cr(crtbp.model_id, rows, states, 0.01, 2)
+    got = lanes_step(crtbp.model_id, rows, states, 0.01, 2, with_cr=True)
     assert np.all(got[:, 42:] == 0.0) and np.all(np.isfinite(got))
 
 
