@@ -505,3 +505,60 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, with_c
             _lanes_stage(model_id, t + _C[s] * h, S, params, with_stm, with_cr, K, s, nw)
         _stage_sum(y, y, K, h, _N_STAGES, nw)
         t += h
+
+
+@numba.njit(cache=True, parallel=True)
+def _fixed_step_stms(model_id, params, y0, length, n_steps, with_cr):
+    """Each row of ``y0`` (N, 6) propagated over ``length`` (internal units) in ``n_steps``
+    equal DOP853 steps with an identity STM, ``LANES`` at a time: returns ``(N, 6, 6)`` STMs
+    (NaN rows where a lane's result is not finite). ``with_cr`` must be False; it is an
+    argument so that the integrator is called with the filter kernel's argument types (one
+    compiled version of it serves both)."""
+    N = y0.shape[0]
+    p = params.shape[0]
+    out = np.empty((N, 6, 6))
+    for g in numba.prange((N + LANES - 1) // LANES):
+        y = np.empty(_N_MAX * LANES)
+        K = np.empty((_N_STAGES + 1, _N_MAX * LANES))
+        S = np.zeros(LANE_SCRATCH_SIZE)
+        PL = np.empty((LANES, p))
+        for lane in range(LANES):
+            b = min(g * LANES + lane, N - 1)  # idle lanes: a copy of the last row
+            for i in range(p):
+                PL[lane, i] = params[i]
+            for i in range(6):
+                y[i * LANES + lane] = y0[b, i]
+            for i in range(36):
+                y[(6 + i) * LANES + lane] = 0.0
+            for i in range(6):
+                y[(6 + 7 * i) * LANES + lane] = 1.0
+        integrate_fixed_lanes(model_id, PL, y, 0.0, length, n_steps, True, with_cr, K, S)
+        for lane in range(LANES):
+            b = g * LANES + lane
+            if b >= N:
+                break
+            ok = True
+            for i in range(_N_STM):
+                if not np.isfinite(y[i * LANES + lane]):
+                    ok = False
+            for i in range(6):
+                for j in range(6):
+                    out[b, i, j] = y[(6 + 6 * i + j) * LANES + lane] if ok else np.nan
+    return out
+
+
+def fixed_step_transitions(
+    model_id: int, params: np.ndarray, states: np.ndarray, length: float, n_steps: int
+) -> np.ndarray:
+    """Return ``Phi(length, 0)`` ``(N, 6, 6)`` of each state ``(N, 6)`` (the model's internal
+    units, ``params`` its ``kernel_params`` row), from ``n_steps`` fixed DOP853 steps of the
+    lanes integrator, parallel over groups of ``LANES``; NaN for a state whose propagation is
+    not finite."""
+    return _fixed_step_stms(
+        int(model_id),
+        np.ascontiguousarray(params, dtype=np.float64).ravel(),
+        np.ascontiguousarray(states, dtype=np.float64).reshape(-1, 6),
+        float(length),
+        int(n_steps),
+        False,
+    )

@@ -224,3 +224,47 @@ def test_local_window_equals_the_rows_referred_to_its_start_by_chained_steps():
         s = np.linalg.svd(O, compute_uv=False) ** 2
         np.testing.assert_allclose(local.singular_values[w], s, rtol=1e-7)
         assert local.n_measurements[w] == inside.size
+
+
+def _adaptive_steps(monkeypatch, system, states, t):
+    """The step transitions from the adaptive propagator alone (the lanes' path refused)."""
+    from liaison_cli.analysis import arc as arc_module
+
+    with monkeypatch.context() as m:
+        m.setattr(arc_module, "_converged_fixed_steps", lambda *args: None)
+        return step_transitions_along(system, states, t)
+
+
+@pytest.mark.parametrize(("days", "dt_s"), [(14.0, 60.0), (2.0, 3600.0)])
+def test_lanes_step_transitions_equal_the_adaptive_propagators(monkeypatch, days, dt_s):
+    """The step transitions from the lanes integrator's fixed steps (1, 2, 4, ... per interval
+    until two counts agree) against the adaptive propagator's at the same tolerance (1e-13),
+    the paper's arc at 60 s (one or two steps suffice) and at 1 h (LPF's periselene needs more):
+    the same matrices to 1e-12 of their norm (an independent integration of each interval)."""
+    system, _, t, prop = _paper_propagation(days, dt_s)
+    units = system.units
+    lanes = units.stm_from_si(step_transitions_along(system, prop.states, t))
+    adaptive = units.stm_from_si(_adaptive_steps(monkeypatch, system, prop.states, t))
+    rel = np.linalg.norm(lanes - adaptive, axis=(-1, -2)) / np.linalg.norm(adaptive, axis=(-1, -2))
+    assert rel.max() < 1e-12
+    assert np.abs(adaptive - np.eye(6)).max() > 1e-3  # not the identity
+
+
+def test_fixed_steps_that_do_not_agree_leave_the_interval_to_the_adaptive_propagator(monkeypatch):
+    """A 5-day interval (LPF: ~10 orbits) does not converge within 64 fixed steps: the
+    transitions are then the adaptive propagator's, bit for bit; a state at the Earth's centre
+    (the CRTBP's singularity) gives NaN fixed-step STMs, also refused."""
+    from liaison_cli.analysis import arc as arc_module
+    from liaison_cli.dynamics.lanes import fixed_step_transitions
+
+    system, x0, _, _ = _paper_propagation(2.0, 3600.0)
+    t = np.array([0.0, 5 * DAY])
+    states = propagate(system, x0, t).states
+    assert arc_module._converged_fixed_steps(system, states[:, 0], 5 * DAY, 1e-13) is None
+    np.testing.assert_array_equal(
+        step_transitions_along(system, states, t), _adaptive_steps(monkeypatch, system, states, t)
+    )
+    mu = float(system.kernel_params[0])
+    at_earth = np.array([[-mu, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    stm = fixed_step_transitions(system.model_id, system.kernel_params, at_earth, 1e-3, 1)
+    assert np.isnan(stm).all()
