@@ -15,7 +15,10 @@ campaign
     The built-in paper baseline (100 runs, 14 days, 60 s cadence, 12 states, range-only PN):
     ``run_campaign`` against a straightforward per-run EKF (benchmarks/reference_ekf.py:
     solve_ivp per measurement interval, numpy updates) on a few runs of the same inputs;
-    medians, the per-run ratio, runs per second and the process's peak resident memory.
+    medians, the per-run ratio, runs per second and the process's peak resident memory. The
+    campaign streamed (``keep_runs=False``: as ``liaison run`` runs it, less the writing of its
+    results file) and with every run's full-rate series kept in memory (the library's default),
+    alternated.
 ephemeris
     The ephemeris model (DE405 Earth, Moon, Sun point masses and SRP, conical shadow; LUMIO
     and LPF from the paper's states mapped at 2024-04-18T21:00 TDB) against the CRTBP: a 14-day
@@ -329,7 +332,18 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
     setup, _ = assemble_campaign(load_default_scenario())
     n_runs = setup.monte_carlo.n_runs
     run_campaign(setup, n_runs=2)  # compile / load the numba cache
-    t_ours = median_time(lambda: run_campaign(setup), repeats)
+    # Streamed (keep_runs=False) is the campaign as `liaison run` runs it (without its results
+    # file): chunks of runs through one set of buffers, statistics accumulated. Kept (the
+    # library's default) also
+    # holds every run's full-rate series in memory (450 MB here, fresh pages each call).
+    # Alternated, so that the machine's load hits both alike.
+    streamed, kept = [], []
+    for _ in range(repeats):
+        for keep, times in ((False, streamed), (True, kept)):
+            start = time.perf_counter()
+            run_campaign(setup, keep_runs=keep)
+            times.append(time.perf_counter() - start)
+    t_ours, t_kept = statistics.median(streamed), statistics.median(kept)
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     inp = prepare_campaign(setup, n_runs=reference_runs, seed=setup.monte_carlo.seed)
     start = time.perf_counter()
@@ -343,8 +357,17 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
             t_ref_per_run,
             "1x (baseline)",
         ),
-        (f"liaison run_campaign, {n_runs} runs (wall)", t_ours, f"{n_runs / t_ours:.1f} runs/s"),
-        ("liaison run_campaign, per run", per_run, f"{t_ref_per_run / per_run:.0f}x"),
+        (
+            f"liaison run_campaign, {n_runs} runs, streamed as `liaison run` (wall)",
+            t_ours,
+            f"{n_runs / t_ours:.1f} runs/s",
+        ),
+        ("  per run", per_run, f"{t_ref_per_run / per_run:.0f}x"),
+        (
+            f"liaison run_campaign, {n_runs} runs, every run's series kept (wall)",
+            t_kept,
+            f"{t_ref_per_run * n_runs / t_kept:.0f}x",
+        ),
         ("peak resident memory of this process [MiB]", peak_mib, ""),
     ]
 
