@@ -39,6 +39,10 @@ sweep
     worker, one numba thread each), and ``--workers 2`` against ``--workers 1 --threads 2``
     (one case at a time on both cores by numba threads); medians and minima of the wall time
     over alternated repeats (``--sweep-cases N --sweep-runs R``, default 4 and 20).
+nees
+    The filter kernel's NEES of one group of 4 runs of the paper's 12 states: the run-time-sized
+    ``nees_lanes`` against ``nees_group`` (which takes the form with compile-time sizes, the
+    same bits), each in a numba loop of many calls, thread CPU time per call, alternated.
 ccsds
     Reading a 14-day, 60 s TDM of one link (RANGE and DOPPLER_INSTANTANEOUS: 40,320 records,
     issue 13's "< 1 s") with ``liaison_cli.ccsds.read_tdm``, against the floor of reading the
@@ -313,6 +317,56 @@ def bench_ephemeris_campaign(repeats: int) -> list[tuple[str, float, str]]:
          t_lanes, f"{100 * t_lanes / thread_s:.0f}% of it; Moon + Sun "
          f"{100 * t_bodies / t_lanes:.0f}% of this"),
     ]  # fmt: skip
+
+
+def bench_nees(repeats: int, calls: int = 200_000) -> list[tuple[str, float, str]]:
+    import numba
+
+    from liaison_cli.estimation import consistency as cs
+
+    @numba.njit
+    def loop_generic(P, e, L, d, z, out, calls):
+        total = 0.0
+        for _ in range(calls):
+            cs.nees_lanes(P, e, L, d, z, out)
+            total += out[0]
+        return total
+
+    @numba.njit
+    def loop_fixed(P, e, L, d, z, work, out, calls):
+        total = 0.0
+        for _ in range(calls):
+            cs.nees_group(P, e, L, d, z, work, out)
+            total += out[0]
+        return total
+
+    n, nl = 12, cs.FIXED_NEES_LANES
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((nl, n, n))
+    P = A @ np.swapaxes(A, 1, 2) + n * np.eye(n)
+    e = rng.standard_normal((nl, n))
+    out = np.empty(nl)
+    L, d, z = np.empty((n, n, nl)), np.empty((n, nl)), np.empty((n, nl))
+    work = np.empty(cs.nees_fixed_work_size(n, nl))
+    generic = partial(loop_generic, P, e, L, d, z, out)
+    fixed = partial(loop_fixed, P, e, L, d, z, work, out)
+    generic(10), fixed(10)  # compile
+    times: dict[str, list[float]] = {"generic": [], "fixed": []}
+    for _ in range(repeats):
+        for name, fn in (("generic", generic), ("fixed", fixed)):
+            start = time.thread_time()
+            fn(calls)
+            times[name].append((time.thread_time() - start) / calls)
+    t_generic = statistics.median(times["generic"])
+    t_fixed = statistics.median(times["fixed"])
+    return [
+        (f"nees_lanes, {nl} x {n}x{n}: {t_generic * 1e6:.3f} us a call", t_generic, "1x"),
+        (
+            f"nees_group (compiled sizes), {nl} x {n}x{n}: {t_fixed * 1e6:.3f} us a call",
+            t_fixed,
+            f"{t_generic / t_fixed:.2f}x",
+        ),
+    ]
 
 
 def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, str]]:
@@ -765,6 +819,7 @@ def main() -> None:
             "ephemeris-campaign",
             "campaign",
             "sweep",
+            "nees",
             "ccsds",
             "dask",
             "transfer",
@@ -805,6 +860,9 @@ def main() -> None:
         repeats = args.repeats if args.only == "sweep" else min(args.repeats, 3)
         print(f"sweep on a local process pool; {repeats} alternated repeats")
         _print(bench_sweep(repeats, args.sweep_cases, args.sweep_runs))
+    if args.only in (None, "nees"):
+        print(f"filter NEES of one group, 4 runs; medians of {args.repeats} alternated repeats")
+        _print(bench_nees(args.repeats))
     if args.only in (None, "ccsds"):
         print(f"CCSDS messages (KVN); medians of {args.repeats} repeats")
         _print(bench_ccsds(args.repeats))

@@ -28,7 +28,7 @@ import numpy as np
 
 from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
 from liaison_cli.errors import InputError
-from liaison_cli.estimation.consistency import nees_lanes
+from liaison_cli.estimation import consistency
 from liaison_cli.estimation.parameters import parameter_terms
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
@@ -117,20 +117,6 @@ def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
             cval[nc] = p
             nc += 1
     return nb, nc
-
-
-@numba.njit(cache=True)
-def _covariance_broken(P):
-    """True if a variance is not positive or an entry is not finite: the covariance is lost
-    (a diverged filter), not merely indefinite by rounding."""
-    n = P.shape[0]
-    for i in range(n):
-        if not P[i, i] > 0.0:
-            return True
-        for j in range(n):
-            if not np.isfinite(P[i, j]):
-                return True
-    return False
 
 
 # No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
@@ -447,10 +433,11 @@ def _fail_run(status, fail_epoch, active, r, rr, k, code):
 def _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, lanes):
     """Write the NEES ``es^T P^-1 es`` of the group's active runs at epoch ``k`` into ``nees``
     (R, K+1), failing (``STATUS_DIVERGED``) a run whose covariance is lost; ``lanes = (L, d,
-    z, out)`` the workspace of :func:`~liaison_cli.estimation.consistency.nees_lanes`.
+    z, out, flat)`` the workspace of :func:`~liaison_cli.estimation.consistency.nees_group`.
     Returns the number of runs failed."""
     LL, dL, zL, nees_out = lanes[0], lanes[1], lanes[2], lanes[3]  # see _update_runs
-    nees_lanes(Ps, es, LL, dL, zL, nees_out)  # failed runs' lanes: computed, unused
+    # failed runs' lanes: computed, unused
+    consistency.nees_group(Ps, es, LL, dL, zL, lanes[4], nees_out)
     n_failed = 0
     for rr in range(Ps.shape[0]):
         if not active[rr]:
@@ -461,7 +448,7 @@ def _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, lanes):
             # prediction) P is indefinite by rounding alone while the filter is fine, and the
             # next update restores it: only a non-positive variance or a non-finite entry is a
             # diverged run; otherwise NEES is undefined here.
-            if _covariance_broken(Ps[rr]):
+            if consistency.covariance_broken(Ps[rr]):
                 nees[r, k] = nees_out[rr]
                 _fail_run(status, fail_epoch, active, r, rr, k, STATUS_DIVERGED)
                 n_failed += 1
@@ -570,7 +557,13 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         cval = np.empty(con_idx.shape[1])
         work = (hidx, hval, cidx, cval, np.empty(n), np.empty(n), np.empty(q), T, V)
         es = np.zeros((nr, n))
-        nees_work = (np.empty((n, n, nr)), np.empty((n, nr)), np.empty((n, nr)), np.empty(nr))
+        nees_work = (
+            np.empty((n, n, nr)),
+            np.empty((n, nr)),
+            np.empty((n, nr)),
+            np.empty(nr),
+            np.empty(consistency.nees_fixed_work_size(n, nr)),  # flat: a fixed shape's
+        )
         _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch)
         n_active = nr
         for k in range(n_epochs + 1):
