@@ -144,7 +144,7 @@ def make_nees_fixed(n_states: int, n_lanes: int):
 
 #: The full group of the filter kernel (``batch_filter.RUN_LANES`` runs) and the state
 #: dimensions with a compiled-size NEES: the paper's 12 states (two spacecraft) and 13 (its
-#: estimated range bias). Each is one more small compiled function (well under a second of a
+#: estimated range bias). Each is one more small compiled function (about 0.5 s of a
 #: cold compile); other shapes and smaller groups take :func:`nees_lanes`.
 FIXED_NEES_LANES = 4
 FIXED_NEES_STATES = (12, 13)
