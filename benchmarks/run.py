@@ -390,10 +390,11 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
     # file): chunks of runs through one set of buffers, statistics accumulated. Kept (the
     # library's default) also
     # holds every run's full-rate series in memory (450 MB here, fresh pages each call).
-    # Alternated, so that the machine's load hits both alike.
+    # Alternated (the order swapped every repeat), so that the machine's load hits both alike.
     streamed, kept = [], []
-    for _ in range(repeats):
-        for keep, times in ((False, streamed), (True, kept)):
+    for repeat in range(repeats):
+        order = ((False, streamed), (True, kept))
+        for keep, times in order if repeat % 2 == 0 else order[::-1]:
             start = time.perf_counter()
             run_campaign(setup, keep_runs=keep)
             times.append(time.perf_counter() - start)

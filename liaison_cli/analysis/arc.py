@@ -145,9 +145,9 @@ def step_transitions_along(
     -----
     Intervals whose lengths agree to 1e-6 s (a uniform grid's rounding) are propagated over
     their mean length: an error of 1e-6 s changes the step by ``A 1e-6 s``, below 1e-11 of it
-    in the Earth-Moon CRTBP. Each chunk of intervals goes first through the lanes integrator's
-    fixed steps (:func:`_converged_fixed_steps`), then, if those do not agree, through the
-    adaptive propagator: 1.7-3.3 us per interval and spacecraft at 60 s (3.5 s for a year,
+    in the Earth-Moon CRTBP. Each interval goes first through the lanes integrator's fixed
+    steps (:func:`_converged_fixed_steps`), then, if those do not agree, through the adaptive
+    propagator: 1.7-3.3 us per interval and spacecraft at 60 s (3.5 s for a year,
     two spacecraft; 3.5-8 us adaptively; docs/design/long-arcs.md).
     """
     x = np.asarray(states_si, dtype=float)
@@ -175,20 +175,31 @@ def step_transitions_along(
         for lo in range(0, flat.shape[0], _STEP_CHUNK):
             hi = min(lo + _STEP_CHUNK, flat.shape[0])
             fixed = _converged_fixed_steps(dynamics, flat[lo:hi], length, rtol)
-            if fixed is not None:
-                stm[lo:hi] = fixed
-                continue
-            prop = propagate(
-                dynamics, flat[lo:hi], np.array([0.0, length]), with_stm=True, rtol=rtol, atol=rtol
-            )
-            stm[lo:hi] = prop.stms[:, 1]
+            if fixed is None:  # no lanes kernel for this model: all adaptively
+                rest = np.arange(lo, hi)
+            else:
+                stm[lo:hi], pending = fixed
+                rest = lo + pending
+            if rest.size:
+                prop = propagate(
+                    dynamics,
+                    flat[rest],
+                    np.array([0.0, length]),
+                    with_stm=True,
+                    rtol=rtol,
+                    atol=rtol,
+                )
+                stm[rest] = prop.stms[:, 1]
         out[:, group] = stm.reshape(start.shape[0], group.size, 6, 6)
     return out.reshape(lead + (K, 6, 6))
 
 
 #: Most fixed steps per interval :func:`_converged_fixed_steps` tries before it leaves the
-#: interval to the adaptive propagator.
-_MAX_FIXED_STEPS = 64
+#: interval to the adaptive propagator: by 8 steps (1 + 2 + 4 + 8 computed) the lanes have
+#: spent about what the adaptive propagator spends on an interval (measured: at 600 s and 1 h
+#: cadences, where LPF's periselene passes needed 64 fixed steps, trying up to 64 was slower
+#: than the adaptive propagator alone).
+_MAX_FIXED_STEPS = 8
 #: :func:`_converged_fixed_steps` accepts the STMs of ``2n`` steps when they differ from those
 #: of ``n`` by at most this many ``rtol`` (relative to the larger of 1 and the STM's largest
 #: entry, internal units): the error of the ``2n``-step result is then about 1/255 of that
@@ -198,12 +209,14 @@ _FIXED_STEP_ACCEPT = 10.0
 
 def _converged_fixed_steps(
     dynamics: Dynamics, states_si: np.ndarray, length_s: float, rtol: float
-) -> np.ndarray | None:
-    """``Phi(length_s, 0)`` ``(M, 6, 6)``, SI, of each of ``states_si`` ``(M, 6)`` from the
-    lanes integrator's fixed DOP853 steps (dynamics/lanes.py), 1, 2, 4, ... steps per interval
-    until two step counts agree (:data:`_FIXED_STEP_ACCEPT`); None (the caller propagates
-    adaptively) for a model without a single parameter row, a non-finite result or no
-    agreement within :data:`_MAX_FIXED_STEPS` steps.
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(stms, pending)``: ``Phi(length_s, 0)`` ``(M, 6, 6)``, SI, of each of ``states_si``
+    ``(M, 6)`` from the lanes integrator's fixed DOP853 steps (dynamics/lanes.py), 1, 2, 4, ...
+    steps per interval until two step counts agree for that interval
+    (:data:`_FIXED_STEP_ACCEPT`), and the indices ``pending`` of the intervals that did not
+    agree within :data:`_MAX_FIXED_STEPS` steps or gave a non-finite STM (their rows of
+    ``stms`` are not set: the caller propagates them adaptively). None for a model without a
+    single parameter row (a fleet's per-spacecraft rows).
 
     The adaptive propagator takes one or two steps over a 60 s interval in the Earth-Moon
     CRTBP, each with its own workspace and error control; eight lanes side by side share the
@@ -216,17 +229,18 @@ def _converged_fixed_steps(
     x_nd = units.state_from_si(states_si)
     length_nd = float(units.time_from_si(length_s))
     model_id = int(dynamics.model_id)
+    out = np.zeros((x_nd.shape[0], 6, 6))
+    pending = np.arange(x_nd.shape[0])
     prev = fixed_step_transitions(model_id, params, x_nd, length_nd, 1)
     n = 1
-    while 2 * n <= _MAX_FIXED_STEPS:
-        cur = fixed_step_transitions(model_id, params, x_nd, length_nd, 2 * n)
-        if not (np.all(np.isfinite(cur)) and np.all(np.isfinite(prev))):
-            return None
+    while pending.size and 2 * n <= _MAX_FIXED_STEPS:
+        cur = fixed_step_transitions(model_id, params, x_nd[pending], length_nd, 2 * n)
         scale = np.maximum(1.0, np.abs(cur).max(axis=(1, 2)))
-        if np.all(np.abs(cur - prev).max(axis=(1, 2)) <= _FIXED_STEP_ACCEPT * rtol * scale):
-            return units.stm_to_si(cur)
-        prev, n = cur, 2 * n
-    return None
+        with np.errstate(invalid="ignore"):  # NaN rows compare False: not accepted
+            agree = np.abs(cur - prev).max(axis=(1, 2)) <= _FIXED_STEP_ACCEPT * rtol * scale
+        out[pending[agree]] = cur[agree]
+        pending, prev, n = pending[~agree], cur[~agree], 2 * n
+    return units.stm_to_si(out), pending
 
 
 #: Length of the segments a time-dependent model's step transitions are taken from, s

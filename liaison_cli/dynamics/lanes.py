@@ -34,6 +34,7 @@ from liaison_cli.dynamics.ephemeris import (
     shadow_factor_gradient,
 )
 from liaison_cli.dynamics.propagate import derivatives
+from liaison_cli.errors import InputError
 
 # The DOP853 tableau as the one propagator uses it (dynamics/propagate.py).
 _N_STAGES = _dop853.N_STAGES
@@ -553,10 +554,19 @@ def fixed_step_transitions(
     """Return ``Phi(length, 0)`` ``(N, 6, 6)`` of each state ``(N, 6)`` (the model's internal
     units, ``params`` its ``kernel_params`` row), from ``n_steps`` fixed DOP853 steps of the
     lanes integrator, parallel over groups of ``LANES``; NaN for a state whose propagation is
-    not finite."""
+    not finite.
+
+    Raises
+    ------
+    InputError
+        For ``params`` other than one row (a fleet's per-spacecraft rows: one call per row).
+    """
+    row = np.ascontiguousarray(params, dtype=np.float64)
+    if row.ndim != 1:
+        raise InputError(f"params must be one kernel_params row (p,), got shape {row.shape}")
     return _fixed_step_stms(
         int(model_id),
-        np.ascontiguousarray(params, dtype=np.float64).ravel(),
+        row,
         np.ascontiguousarray(states, dtype=np.float64).reshape(-1, 6),
         float(length),
         int(n_steps),

@@ -4,8 +4,9 @@ test of a lost covariance.
 
 Two forms of the same arithmetic: :func:`nees_lanes` for any state dimension and number of
 covariances, and :func:`make_nees_fixed`, a function with the state dimension and the lane
-count compile-time constants, 1.6x as fast, which the filter kernel uses for its full groups
-of the paper's shapes (:func:`nees_group`; docs/design/numba.md). Both subtract the same
+count compile-time constants, about 1.45x as fast (1.6x called directly), which the filter
+kernel uses for its full groups of the paper's shapes (:func:`nees_group`;
+docs/design/numba.md). Both subtract the same
 terms in the same order: the results are bit for bit the same.
 """
 

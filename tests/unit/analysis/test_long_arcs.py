@@ -237,10 +237,13 @@ def _adaptive_steps(monkeypatch, system, states, t):
 
 @pytest.mark.parametrize(("days", "dt_s"), [(14.0, 60.0), (2.0, 3600.0)])
 def test_lanes_step_transitions_equal_the_adaptive_propagators(monkeypatch, days, dt_s):
-    """The step transitions from the lanes integrator's fixed steps (1, 2, 4, ... per interval
-    until two counts agree) against the adaptive propagator's at the same tolerance (1e-13),
-    the paper's arc at 60 s (one or two steps suffice) and at 1 h (LPF's periselene needs more):
-    the same matrices to 1e-12 of their norm (an independent integration of each interval)."""
+    """The step transitions from the lanes integrator's fixed steps (1, 2, 4, 8 per interval
+    until two counts agree, else adaptive) against the adaptive propagator's alone at the same
+    tolerance (1e-13), the paper's arc at 60 s (every interval agrees by 2 steps) and at 1 h
+    (LPF's periselene passes do not within 8: those intervals go adaptive): the same matrices
+    to 1e-12 of their norm (an independent integration of each interval)."""
+    from liaison_cli.analysis import arc as arc_module
+
     system, _, t, prop = _paper_propagation(days, dt_s)
     units = system.units
     lanes = units.stm_from_si(step_transitions_along(system, prop.states, t))
@@ -248,19 +251,28 @@ def test_lanes_step_transitions_equal_the_adaptive_propagators(monkeypatch, days
     rel = np.linalg.norm(lanes - adaptive, axis=(-1, -2)) / np.linalg.norm(adaptive, axis=(-1, -2))
     assert rel.max() < 1e-12
     assert np.abs(adaptive - np.eye(6)).max() > 1e-3  # not the identity
+    starts = prop.states[:, :-1].reshape(-1, 6)
+    _, pending = arc_module._converged_fixed_steps(system, starts, dt_s, 1e-13)
+    if dt_s == 60.0:
+        assert pending.size == 0  # the fixed steps, not the fallback, made every one
+    else:
+        assert 0 < pending.size < starts.shape[0]  # some of each
 
 
 def test_fixed_steps_that_do_not_agree_leave_the_interval_to_the_adaptive_propagator(monkeypatch):
-    """A 5-day interval (LPF: ~10 orbits) does not converge within 64 fixed steps: the
+    """A 5-day interval (LPF: ~10 orbits) does not converge within 8 fixed steps: the
     transitions are then the adaptive propagator's, bit for bit; a state at the Earth's centre
-    (the CRTBP's singularity) gives NaN fixed-step STMs, also refused."""
+    (the CRTBP's singularity) gives NaN fixed-step STMs and is left pending, beside a state
+    that converges; a fleet's parameter rows are refused by the lanes' entry point."""
     from liaison_cli.analysis import arc as arc_module
     from liaison_cli.dynamics.lanes import fixed_step_transitions
+    from liaison_cli.errors import InputError
 
     system, x0, _, _ = _paper_propagation(2.0, 3600.0)
     t = np.array([0.0, 5 * DAY])
     states = propagate(system, x0, t).states
-    assert arc_module._converged_fixed_steps(system, states[:, 0], 5 * DAY, 1e-13) is None
+    _, pending = arc_module._converged_fixed_steps(system, states[:, 0], 5 * DAY, 1e-13)
+    np.testing.assert_array_equal(pending, [0, 1])
     np.testing.assert_array_equal(
         step_transitions_along(system, states, t), _adaptive_steps(monkeypatch, system, states, t)
     )
@@ -268,3 +280,8 @@ def test_fixed_steps_that_do_not_agree_leave_the_interval_to_the_adaptive_propag
     at_earth = np.array([[-mu, 0.0, 0.0, 0.0, 0.0, 0.0]])
     stm = fixed_step_transitions(system.model_id, system.kernel_params, at_earth, 1e-3, 1)
     assert np.isnan(stm).all()
+    both = system.units.state_to_si(np.concatenate([at_earth, LUMIO_STATE_ROT_ND[None, :]]))
+    _, pending = arc_module._converged_fixed_steps(system, both, 60.0, 1e-13)
+    np.testing.assert_array_equal(pending, [0])
+    with pytest.raises(InputError, match="one kernel_params row"):
+        fixed_step_transitions(system.model_id, np.ones((2, 1)), at_earth, 1e-3, 1)
