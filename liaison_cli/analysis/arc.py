@@ -148,7 +148,7 @@ def step_transitions_along(
     in the Earth-Moon CRTBP. Each interval goes first through the lanes integrator's fixed
     steps (:func:`_converged_fixed_steps`), then, if those do not agree, through the adaptive
     propagator: 1.7-3.3 us per interval and spacecraft at 60 s (3.5 s for a year,
-    two spacecraft; 3.5-8 us adaptively; docs/design/long-arcs.md).
+    two spacecraft; 4-8 us adaptively; docs/design/long-arcs.md).
     """
     x = np.asarray(states_si, dtype=float)
     t = np.asarray(t_s, dtype=float)
