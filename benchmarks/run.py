@@ -70,6 +70,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import os
 import resource
 import statistics
@@ -398,6 +399,7 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
             start = time.perf_counter()
             run_campaign(setup, keep_runs=keep)
             times.append(time.perf_counter() - start)
+            gc.collect()  # each repeat starts from the same heap
     t_ours, t_kept = statistics.median(streamed), statistics.median(kept)
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     inp = prepare_campaign(setup, n_runs=reference_runs, seed=setup.monte_carlo.seed)

@@ -147,7 +147,7 @@ def step_transitions_along(
     their mean length: an error of 1e-6 s changes the step by ``A 1e-6 s``, below 1e-11 of it
     in the Earth-Moon CRTBP. Each interval goes first through the lanes integrator's fixed
     steps (:func:`_converged_fixed_steps`), then, if those do not agree, through the adaptive
-    propagator: 1.7-3.3 us per interval and spacecraft at 60 s (3.5 s for a year,
+    propagator: 1.7-4 us per interval and spacecraft at 60 s (3.5-4.5 s for a year,
     two spacecraft; 4-8 us adaptively; docs/design/long-arcs.md).
     """
     x = np.asarray(states_si, dtype=float)
