@@ -1,6 +1,6 @@
 """Independent references for the ephemeris model's tests: the paper epoch in TDB (pyerfa),
-body positions straight from jplephem, a small SPK kernel writer, and the paper's initial
-states at that epoch.
+body positions straight from jplephem, a small SPK kernel writer, the paper's initial
+states at that epoch, and its spacecraft's SRP surfaces with the model built from them.
 
 Imported by tests as ``import ephemeris_reference`` (``tests/`` is on pytest's pythonpath).
 
@@ -21,8 +21,16 @@ import numpy as np
 from paper_values import LPF_ELEMENTS, LUMIO_STATE_ROT_ND
 
 from liaison_cli import frames
+from liaison_cli.dynamics.ephemeris import EphemerisSystem, SpacecraftSurface
 
 SECONDS_PER_DAY = 86400.0
+
+#: Paper section "Simulation setup": SRP areas 3 m^2 and 0.41 m^2, reflectivities 1.8 and 1.08
+#: for LPF and LUMIO; the masses are ours (the paper gives none; docs/design/ephemeris.md).
+PAPER_SURFACES = {
+    "lumio": SpacecraftSurface(reflectivity=1.08, area_m2=0.41, mass_kg=22.0),
+    "lpf": SpacecraftSurface(reflectivity=1.8, area_m2=3.0, mass_kg=280.0),
+}
 
 
 def paper_epoch_tdb() -> tuple[float, float]:
@@ -37,6 +45,21 @@ def paper_epoch_tdb() -> tuple[float, float]:
     dtr = erfa.dtdb(t1, t2, u2 + 0.5, 0.0, 0.0, 0.0)  # geocentric: u = v = 0
     b1, b2 = erfa.tttdb(t1, t2, dtr)
     return float(b1), float(b2)
+
+
+def paper_system(
+    surface: SpacecraftSurface, *, srp: bool = True, shadow: str = "none", days: float = 14.0
+) -> EphemerisSystem:
+    """The DE405 Earth-Moon-Sun model from the paper's epoch over ``days``, with ``surface``'s
+    SRP (``srp``) and ``shadow`` ("none", "cylindrical", "conical")."""
+    return EphemerisSystem.create(
+        "de405",
+        epoch_tdb_jd=paper_epoch_tdb(),
+        span_s=(0.0, days * SECONDS_PER_DAY),
+        solar_radiation_pressure=srp,
+        shadow=shadow,
+        spacecraft=surface,
+    )
 
 
 def has_extended_precision() -> bool:

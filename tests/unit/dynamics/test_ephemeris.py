@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from ephemeris_reference import paper_epoch_tdb
+from ephemeris_reference import PAPER_SURFACES, paper_epoch_tdb, paper_system
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from paper_values import FOURTEEN_DAYS_S
 
 from liaison_cli import constants
 from liaison_cli.dynamics.ephemeris import (
@@ -24,19 +23,12 @@ from liaison_cli.dynamics.ephemeris import (
 from liaison_cli.errors import InputError
 
 EPOCH = paper_epoch_tdb()
-LUMIO = SpacecraftSurface(reflectivity=1.08, area_m2=0.41, mass_kg=22.0)
-LPF = SpacecraftSurface(reflectivity=1.8, area_m2=3.0, mass_kg=280.0)
+LUMIO = PAPER_SURFACES["lumio"]
+LPF = PAPER_SURFACES["lpf"]
 
 
 def _system(srp=True, shadow="none", spacecraft=LPF):
-    return EphemerisSystem.create(
-        "de405",
-        epoch_tdb_jd=EPOCH,
-        span_s=(0.0, FOURTEEN_DAYS_S),
-        solar_radiation_pressure=srp,
-        shadow=shadow,
-        spacecraft=spacecraft,
-    )
+    return paper_system(spacecraft, srp=srp, shadow=shadow)  # 14 days
 
 
 @pytest.fixture(scope="module")

@@ -7,12 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from ephemeris_reference import (
+    PAPER_SURFACES,
     JplephemBodies,
     has_extended_precision,
     lanes_step,
     lpf_state,
     lumio_state,
     paper_epoch_tdb,
+    paper_system,
 )
 from paper_values import FOURTEEN_DAYS_S
 from scipy.integrate import solve_ivp
@@ -31,23 +33,11 @@ from liaison_cli.dynamics.propagate import derivatives, propagate
 from liaison_cli.errors import PropagationError
 
 EPOCH = paper_epoch_tdb()
-#: Paper section "Simulation setup": SRP areas 3 m^2 and 0.41 m^2, reflectivities 1.8 and 1.08
-#: for LPF and LUMIO; masses are ours (the paper gives none; docs/design/ephemeris.md).
-SURFACES = {
-    "lumio": SpacecraftSurface(reflectivity=1.08, area_m2=0.41, mass_kg=22.0),
-    "lpf": SpacecraftSurface(reflectivity=1.8, area_m2=3.0, mass_kg=280.0),
-}
+SURFACES = PAPER_SURFACES
 
 
 def _system(spacecraft: str, srp: bool, shadow: str = "none", days: float = 14.0):
-    return EphemerisSystem.create(
-        "de405",
-        epoch_tdb_jd=EPOCH,
-        span_s=(0.0, days * 86400.0),
-        solar_radiation_pressure=srp,
-        shadow=shadow,
-        spacecraft=SURFACES[spacecraft],
-    )
+    return paper_system(SURFACES[spacecraft], srp=srp, shadow=shadow, days=days)
 
 
 def _initial_state(system: EphemerisSystem, spacecraft: str) -> np.ndarray:

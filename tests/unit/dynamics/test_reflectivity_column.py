@@ -10,7 +10,14 @@ import dataclasses
 
 import numpy as np
 import pytest
-from ephemeris_reference import lanes_step, lpf_state, lumio_state, paper_epoch_tdb
+from ephemeris_reference import (
+    PAPER_SURFACES,
+    lanes_step,
+    lpf_state,
+    lumio_state,
+    paper_epoch_tdb,
+    paper_system,
+)
 
 from liaison_cli.dynamics.ephemeris import EphemerisSystem, SpacecraftSurface
 from liaison_cli.dynamics.lanes import LANES
@@ -19,22 +26,11 @@ from liaison_cli.dynamics.propagate import propagate
 from liaison_cli.errors import InputError
 
 EPOCH = paper_epoch_tdb()
-#: Paper section "Simulation setup" (areas, reflectivities); masses ours (ephemeris.md).
-SURFACES = {
-    "lumio": SpacecraftSurface(reflectivity=1.08, area_m2=0.41, mass_kg=22.0),
-    "lpf": SpacecraftSurface(reflectivity=1.8, area_m2=3.0, mass_kg=280.0),
-}
+SURFACES = PAPER_SURFACES
 
 
 def _system(spacecraft: str, shadow: str, surface: SpacecraftSurface | None = None):
-    return EphemerisSystem.create(
-        "de405",
-        epoch_tdb_jd=EPOCH,
-        span_s=(0.0, 2 * 86400.0),
-        solar_radiation_pressure=True,
-        shadow=shadow,
-        spacecraft=surface or SURFACES[spacecraft],
-    )
+    return paper_system(surface or SURFACES[spacecraft], shadow=shadow, days=2.0)
 
 
 def _initial_state(system: EphemerisSystem, spacecraft: str) -> np.ndarray:

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ephemeris_reference import lpf_state, paper_epoch_tdb
+from ephemeris_reference import PAPER_SURFACES, lpf_state, paper_epoch_tdb, paper_system
 
 from liaison_cli import constants
 from liaison_cli.dynamics.ephemeris import (
     EphemerisSystem,
-    SpacecraftSurface,
     conical_fraction_gradient,
 )
 from liaison_cli.dynamics.propagate import propagate
@@ -25,8 +24,7 @@ from liaison_cli.dynamics.shadow_regions import (
 )
 
 EPOCH = paper_epoch_tdb()
-#: Paper section "Simulation setup": LPF's 3 m^2 and Cr 1.8; the mass is ours (280 kg).
-LPF = SpacecraftSurface(reflectivity=1.8, area_m2=3.0, mass_kg=280.0)
+LPF = PAPER_SURFACES["lpf"]
 #: The paper's PN range noise (Table radioparam, 2.98 m) gives LPF a converged 1-sigma of
 #: 0.059 mm/s (docs/paper-reproduction.md, Figure HFMres): the truth's steps must be far
 #: below it. 1e-8 m/s is 1/6000 of it (the dense output across an edge was 1.25e-6 m/s off).
@@ -34,14 +32,7 @@ DEFECT_M_S = 1e-8
 
 
 def _system(shadow: str, days: float) -> EphemerisSystem:
-    return EphemerisSystem.create(
-        "de405",
-        epoch_tdb_jd=EPOCH,
-        span_s=(0.0, days * 86400.0),
-        solar_radiation_pressure=True,
-        shadow=shadow,
-        spacecraft=LPF,
-    )
+    return paper_system(LPF, shadow=shadow, days=days)
 
 
 def test_regions_are_the_branches_of_the_conical_fraction():
