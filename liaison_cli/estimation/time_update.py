@@ -20,6 +20,19 @@ import numba
 
 
 @numba.njit(cache=True)
+def _block_rows_times_stm(Phi, s, M, j, V):
+    """``M[6 s : 6 s + 6, j] <- Phi[s] M[6 s : 6 s + 6, j]``; ``V`` (6,) workspace."""
+    o = 6 * s
+    for i in range(6):
+        v = 0.0
+        for m in range(6):
+            v += Phi[s, i, m] * M[o + m, j]
+        V[i] = v
+    for i in range(6):
+        M[o + i, j] = V[i]
+
+
+@numba.njit(cache=True)
 def block_time_update(P, C, Phi, n_sc, T, V):
     """``P <- Phi P Phi^T`` and ``C <- Phi C`` for the block-diagonal ``Phi`` (n_sc, 6, 6); the
     parameters' rows are unchanged. Upper triangle of P computed, then mirrored. ``T`` (6, 6)
@@ -61,21 +74,9 @@ def block_time_update(P, C, Phi, n_sc, T, V):
                     )
         # parameter columns of P and all columns of C: rows of block s times Phi_s
         for j in range(n_dyn, n):
-            for i in range(6):
-                v = 0.0
-                for m in range(6):
-                    v += Phi[s, i, m] * P[o + m, j]
-                V[i] = v
-            for i in range(6):
-                P[o + i, j] = V[i]
+            _block_rows_times_stm(Phi, s, P, j, V)
         for j in range(q):
-            for i in range(6):
-                v = 0.0
-                for m in range(6):
-                    v += Phi[s, i, m] * C[o + m, j]
-                V[i] = v
-            for i in range(6):
-                C[o + i, j] = V[i]
+            _block_rows_times_stm(Phi, s, C, j, V)
     for i in range(n):
         for j in range(i + 1, n):
             P[j, i] = P[i, j]
