@@ -57,7 +57,10 @@ UPDATE_REFUSED = 1
 UPDATE_EDITED = 2
 
 
-@numba.njit(cache=True)
+# What a run calls every epoch is inline="always" (here, time_update, process_noise, the
+# measurement kernels, the NEES): a call binds each array argument with an atomic reference
+# count on entry and exit (docs/design/numba.md, "Reference counts"). Same results, bit for bit.
+@numba.njit(cache=True, inline="always")
 def _all_finite(x):
     """True if every element of the 1-D array ``x`` is finite."""
     for i in range(x.shape[0]):
@@ -66,7 +69,7 @@ def _all_finite(x):
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _measurement_partial(x, a, b, kind, frame_rate_rad_s, est_idx, est_coef, dt_ref, hidx, hval):
     """Predicted value ``h(x)`` of the observable ``kind`` (``OBS_*``) between the initiator's
     state block ``a`` and the transponder's ``b``, plus its estimated parameters' terms, and
@@ -102,7 +105,7 @@ def _measurement_partial(x, a, b, kind, frame_rate_rad_s, est_idx, est_coef, dt_
     return h, nh
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
     """The consider parameters' terms of one measurement (as :func:`_measurement_partial`'s
     estimated ones): ``N[cidx[a]] = cval[a]`` for ``a < nc``. Returns ``(N b0, nc)``."""
@@ -122,7 +125,7 @@ def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
 # No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _measurement_update(x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC):
     """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the pre-fit
     residual ``nu``, the sparse partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval,
@@ -350,6 +353,9 @@ def _update_runs(
     hidx, hval, cidx, cval = work[0], work[1], work[2], work[3]
     u, Kg, hC, T, V = work[4], work[5], work[6], work[7], work[8]
     n_sc = Phi.shape[1]
+    n_cr = 0  # Cr parameters; with none, their update is the identity
+    for s in range(n_sc):
+        n_cr += int(links[7][s] >= 0) + int(links[8][s] >= 0)
     n_failed = 0
     for rr in range(xs.shape[0]):
         if not active[rr]:
@@ -363,7 +369,8 @@ def _update_runs(
             n_failed += 1
             continue
         block_time_update(P, C, Phi[rr], n_sc, T, V)
-        dynamic_parameter_update(P, C, B, group[5][rr], links[7], links[8], u)
+        if n_cr > 0:  # a call binds seven arrays (reference counts, above)
+            dynamic_parameter_update(P, C, B, group[5][rr], links[7], links[8], u)
         add_process_noise(P, Qs)
         for jo in range(y.shape[2]):
             meas = y[r, k - 1, jo]

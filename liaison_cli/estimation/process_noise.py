@@ -7,6 +7,10 @@ cross m^2/s, velocity m^2/s^2), the same on every axis. The numpy form
 (:func:`process_noise_covariance`) serves the Cramér-Rao bound and the tests; the numba form
 (:func:`process_noise_terms`, :func:`add_process_noise`) the filter kernel, which adds the three
 distinct terms to the diagonal blocks of P without building the 6x6 matrix.
+
+The two numba functions are inline="always" (numba inlines them into the filter kernel: a call
+would bind each array argument with an atomic reference count; docs/design/numba.md, "Reference
+counts").
 """
 
 from __future__ import annotations
@@ -62,7 +66,7 @@ def process_noise_covariance(form: ProcessNoiseForm, value: float, dt_s: float) 
     return scale * np.kron(np.array([[qpp, qpv], [qpv, qvv]]), np.eye(3))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def process_noise_terms(Qs, q_value, q_form, dt):
     """Write the state noise compensation of every spacecraft over ``dt`` (s) into ``Qs``.
 
@@ -90,7 +94,7 @@ def process_noise_terms(Qs, q_value, q_form, dt):
             )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def add_process_noise(P, Qs):
     """Add the state noise compensation ``Qs`` ``(n_sc, 3)`` of :func:`process_noise_terms` to
     the spacecraft blocks of the covariance ``P`` ``(n, n)`` (SI; spacecraft ``s`` in rows

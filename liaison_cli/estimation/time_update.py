@@ -12,6 +12,11 @@ row of ``D`` is a row of the identity, and the products of two such ``E`` vanish
 (for a considered one on the augmented ``[[P, C], [C^T, B]]``, which gives the consider
 filter's ``Phi P Phi^T + Phi C Psi^T + Psi C^T Phi^T + Psi B Psi^T`` and ``C <- Phi C + Psi B``;
 docs/design/filters.md, "Dynamic parameters").
+
+:func:`block_time_update`, which the filter kernel calls for every run at every epoch, is
+inline="always" (numba inlines it into the kernel: a call would bind each array argument with
+an atomic reference count; docs/design/numba.md, "Reference counts"); the kernel calls
+:func:`dynamic_parameter_update` only when some spacecraft has a Cr.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from __future__ import annotations
 import numba
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _block_rows_times_stm(Phi, s, M, j, V):
     """``M[6 s : 6 s + 6, j] <- Phi[s] M[6 s : 6 s + 6, j]``; ``V`` (6,) workspace."""
     o = 6 * s
@@ -32,7 +37,7 @@ def _block_rows_times_stm(Phi, s, M, j, V):
         M[o + i, j] = V[i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def block_time_update(P, C, Phi, n_sc, T, V):
     """``P <- Phi P Phi^T`` and ``C <- Phi C`` for the block-diagonal ``Phi`` (n_sc, 6, 6); the
     parameters' rows are unchanged. Upper triangle of P computed, then mirrored. ``T`` (6, 6)

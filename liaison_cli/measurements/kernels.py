@@ -18,6 +18,11 @@ scenario's ``Observable`` and ``light_time``, nowhere else.
 
 The kernels use numpy's error model: coincident ends give inf/NaN (which the filter flags as a
 diverged run) instead of raising.
+
+The scalar range and range-rate functions and :func:`observe` are inline="always" (numba
+inlines them into their callers, the filter kernel's measurement update among them: a call
+would bind each array argument with an atomic reference count; docs/design/numba.md, "Reference
+counts").
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ LIGHT_TIME_MAX_ITERATIONS = 20
 LIGHT_TIME_RELATIVE_TOLERANCE = 4e-16
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def range_partials(x_i, x_t, d):
     """Return the instantaneous range ``|r_i - r_t|`` (m); its partials into ``d`` (12,).
 
@@ -69,7 +74,7 @@ def range_partials(x_i, x_t, d):
     return rho
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def range_rate_partials(x_i, x_t, d):
     """Return the instantaneous range-rate ``u . w`` (m/s); its partials into ``d`` (12,).
 
@@ -205,7 +210,7 @@ def light_time_range(x_i, x_t, frame_rate_rad_s, d):
     return h * (td + tu)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def observe(code, x_i, x_t, frame_rate_rad_s, d):
     """Return the observable of kernel ``code`` (m or m/s) and write its partials into ``d``.
 
