@@ -58,8 +58,8 @@ UPDATE_EDITED = 2
 
 
 # What a run calls every epoch is inline="always" (here, time_update, process_noise, the
-# measurement kernels, the NEES): a call binds each array argument with an atomic reference
-# count on entry and exit (docs/design/numba.md, "Reference counts"). Same results, bit for bit.
+# measurement kernels): a call binds each array argument with an atomic reference count on
+# entry and exit (docs/design/numba.md, "Reference counts"). Same results, bit for bit.
 @numba.njit(cache=True, inline="always")
 def _all_finite(x):
     """True if every element of the 1-D array ``x`` is finite."""

@@ -8,10 +8,6 @@ count compile-time constants, about 1.45x as fast (1.6x called directly), which 
 kernel uses for its full groups of the paper's shapes (:func:`nees_group`;
 docs/design/numba.md). Both subtract the same
 terms in the same order: the results are bit for bit the same.
-
-Both NEES forms and :func:`covariance_broken` are inline="always" (numba inlines them into the
-filter kernel: a call would bind each array argument with an atomic reference count;
-docs/design/numba.md, "Reference counts").
 """
 
 from __future__ import annotations
@@ -20,7 +16,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def nees_lanes(P, e, L, d, z, out):
     """``out[l] = e[l]^T P[l]^-1 e[l]`` for the ``nl`` covariances ``P`` (nl, n, n) (lower
     triangles used) and errors ``e`` (nl, n), by Cholesky; -1.0 where ``P[l]`` is not positive
@@ -61,7 +57,7 @@ def nees_lanes(P, e, L, d, z, out):
             out[lane] = total
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def covariance_broken(P):
     """True if a variance is not positive or an entry is not finite: the covariance is lost
     (a diverged filter), not merely indefinite by rounding."""
@@ -103,7 +99,7 @@ def make_nees_fixed(n_states: int, n_lanes: int):
     o_z = o_d + NN * NL  # forward substitutions
     o_acc = o_z + NN * NL  # the running sum of each lane
 
-    @numba.njit(cache=True, error_model="numpy", inline="always")
+    @numba.njit(cache=True, error_model="numpy")
     def nees_fixed(P, e, work, out):
         for lane in range(NL):
             out[lane] = 0.0
