@@ -227,7 +227,7 @@ def _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch):
 
 
 @numba.njit(**_STEP)
-def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
+def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, with_cr):
     """Propagate every active run's spacecraft estimates from ``t0`` to ``t1`` (nondimensional
     times) and write their SI STMs (and Cr columns), (run, spacecraft) pairs side by side in
     the propagator's lanes.
@@ -237,7 +237,7 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
     ``estimated`` and ``considered`` (n_sc,) each spacecraft's estimated (state index) or
     considered (index into ``b0``, its value) Cr, -1: none; a lane of a spacecraft with one
     propagates with its current estimate (or consider value) and integrates its column into
-    ``Psi`` (nr, n_sc, 6), SI per unit Cr (only when some spacecraft has one). ``params``
+    ``Psi`` (nr, n_sc, 6), SI per unit Cr (only ``with_cr``, some spacecraft has one). ``params``
     (nr, n_sc, p) the model parameters of each (run, spacecraft) trajectory of the group,
     ``scale`` (6,) the SI size of one nondimensional unit of each state component, ``ratio``
     (6, 6) ``scale[i] / scale[j]`` (``Phi_si = S Phi_nd S^-1``). ``xs`` (nr, n) SI, in place;
@@ -257,11 +257,6 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
     slot, cr_est, cr_con, b0 = dynamics[5], dynamics[6], dynamics[7], dynamics[8]
     Y, Kst, S, PL = lanes[0], lanes[1], lanes[2], lanes[3]
     n_sc = Phi.shape[1]
-    n_cr = 0  # counted, not or-ed from False: a literal False compiled a second integrator
-    for s in range(n_sc):
-        if cr_est[s] >= 0 or cr_con[s] >= 0:
-            n_cr += 1
-    with_cr = n_cr > 0
     n_par = params.shape[2]
     n_traj = xs.shape[0] * n_sc
     n_batches = (n_traj + LANES - 1) // LANES
@@ -313,7 +308,7 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes):
 
 @numba.njit(**_STEP)
 def _update_runs(
-    group, Qs, B, b0, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book
+    group, Qs, B, b0, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book, with_cr
 ):
     """Time and measurement updates of the group's active runs at epoch ``k`` (``t_s[k]``).
     Returns the number of runs failed.
@@ -340,7 +335,7 @@ def _update_runs(
     dynamic parameters (FilterProblem); ``dt_ref`` s since the
     a-priori epoch; ``frame_rate_rad_s`` the rotation rate of the estimates' frame (the
     light-time range, :func:`_measurement_partial`); ``work = (hidx, hval, cidx, cval, u, Kg,
-    hC, T, V)`` workspace.
+    hC, T, V)`` workspace; ``with_cr`` some spacecraft has a Cr.
 
     Tuples are indexed, not unpacked, and none is nested: numba's parfor array analysis mixed
     up the shapes of either in an inlined step with the kernel's ("Dimension mismatch").
@@ -353,9 +348,6 @@ def _update_runs(
     hidx, hval, cidx, cval = work[0], work[1], work[2], work[3]
     u, Kg, hC, T, V = work[4], work[5], work[6], work[7], work[8]
     n_sc = Phi.shape[1]
-    n_cr = 0  # Cr parameters; with none, their update is the identity
-    for s in range(n_sc):
-        n_cr += int(links[7][s] >= 0) + int(links[8][s] >= 0)
     n_failed = 0
     for rr in range(xs.shape[0]):
         if not active[rr]:
@@ -369,7 +361,7 @@ def _update_runs(
             n_failed += 1
             continue
         block_time_update(P, C, Phi[rr], n_sc, T, V)
-        if n_cr > 0:  # a call binds seven arrays (reference counts, above)
+        if with_cr:  # some Cr (none: the identity; a call binds seven arrays, above)
             dynamic_parameter_update(P, C, B, group[5][rr], links[7], links[8], u)
         add_process_noise(P, Qs)
         for jo in range(y.shape[2]):
@@ -532,6 +524,11 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
     for i in range(6):
         for j in range(6):
             ratio[i, j] = scale[i] / scale[j]
+    n_cr = 0  # counted, not or-ed from False: a literal False compiled a second integrator
+    for s in range(n_sc):
+        if cr_est[s] >= 0 or cr_con[s] >= 0:
+            n_cr += 1
+    with_cr = n_cr > 0  # some spacecraft has a dynamic parameter (Cr)
     per_group = max(1, min(RUN_LANES, LANES // n_sc))
     n_groups = max((n_runs + per_group - 1) // per_group, n_threads)
     n_groups = min(n_runs, (n_groups + n_threads - 1) // n_threads * n_threads)
@@ -577,7 +574,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
             if k > 0:
                 t0 = t_s[k - 1] / time_s  # nondimensional
                 t1 = t_s[k] / time_s
-                _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes)
+                _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, with_cr)
                 process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
                 dt_ref = t_s[k] - t_s[0]
                 n_active -= _update_runs(
@@ -594,6 +591,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
                     limits,
                     work,
                     book,
+                    with_cr,
                 )
             _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig)
             n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_work)
