@@ -479,7 +479,7 @@ def _blank_failed_runs(r0, nr, status, fail_epoch, err, sig, resid, nis, nees):
                     nis[r, kk - 1, jo] = np.nan
 
 
-@numba.njit(cache=True, parallel=True, error_model="numpy")
+@numba.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def _run_filter_kernel(model, problem, outputs, n_threads):
     """The numba kernel of :func:`run_filter`: ``model``, ``problem``, ``outputs`` are the
     :class:`_KernelModel`, :class:`_KernelProblem` and :class:`_KernelOutputs` of

@@ -7,6 +7,13 @@ chunk into datasets created whole, then the statistics; renamed into place only 
 same writer, as one chunk. The two files are the same, byte for byte apart from the ``created``
 attribute and HDF5's own bookkeeping: chunking and compression depend on a dataset's whole
 shape, and the float32 rounding of a value does not depend on its neighbours.
+
+A chunk's runs are converted to their stored form (thinned, rounded to float32: copies) as
+:meth:`CampaignWriter.add` is called and written by one background thread while the campaign
+filters the next chunk (the filter kernel releases the GIL): the gzip of the per-measurement
+series, most of the writer's time, then costs the campaign little wall time on a machine with
+a second core (docs/design/streaming.md). One chunk at most is in flight: ``add`` waits for
+the previous chunk's write, and raises its error, before it hands on the next.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -148,6 +156,8 @@ class CampaignWriter:
         self._index = np.zeros(0, dtype=np.int64)
         self._runs_written = 0
         self._finished = False
+        self._thread: ThreadPoolExecutor | None = None
+        self._pending: Future | None = None
 
     # ------------------------------------------------------------------ context
 
@@ -168,6 +178,16 @@ class CampaignWriter:
         stack, self._stack = self._stack, None
         if stack is None:
             return False
+        try:  # no write may still run when the file closes (or its temporary is removed)
+            self._drain()
+        except BaseException as error:
+            if exc_type is None:  # a chunk's write failed after the last add(): no file
+                stack.__exit__(type(error), error, error.__traceback__)
+                raise
+        finally:
+            if self._thread is not None:
+                self._thread.shutdown(wait=True)
+                self._thread = None
         if exc_type is None and not self._finished:
             error = RuntimeError(
                 f"the results writer of {self.path} was closed before finish(): nothing written"
@@ -247,13 +267,21 @@ class CampaignWriter:
         if problems:
             raise ValueError(f"cannot write runs {chunk.first_run}..: " + "; ".join(problems))
         runs = slice(chunk.first_run, chunk.stop)
+        stored = []
         for field, (key, thinned) in RUN_DATASETS.items():
             if not _has(layout, field):
                 continue
             values = np.asarray(getattr(chunk, field))
             if thinned:
                 values = values[:, self._index]
-            self._file[key][runs] = self._items.stored(key, values)
+            data = np.asarray(self._items.stored(key, values))
+            if np.may_share_memory(data, getattr(chunk, field)):
+                data = data.copy()  # the campaign reuses its buffers for the next chunk
+            stored.append((key, data))
+        self._drain()
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="liaison-results-writer")
+        self._pending = self._thread.submit(self._write_runs, runs, stored)
         self._runs_written = chunk.stop
 
     def finish(self, result: CampaignResult) -> None:
@@ -267,6 +295,7 @@ class CampaignWriter:
                 f"{self._runs_written} of {layout.n_runs} runs written and a result of "
                 f"{result.n_runs} runs: the file would be incomplete"
             )
+        self._drain()
         first_new = len(items)
         if result.crlb_sigmas is not None:
             crlb = np.asarray(result.crlb_sigmas)
@@ -292,6 +321,17 @@ class CampaignWriter:
         self._finished = True
 
     # ------------------------------------------------------------------ helpers
+
+    def _write_runs(self, runs: slice, stored: list[tuple[str, np.ndarray]]) -> None:
+        """Write one chunk's stored arrays (the background thread's task)."""
+        for key, data in stored:
+            self._file[key][runs] = data
+
+    def _drain(self) -> None:
+        """Wait for the chunk in flight, if any, and raise its write's error."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
 
     def _root_attributes(self, layout: CampaignLayout) -> dict[str, Any]:
         attrs = {

@@ -175,6 +175,33 @@ def test_a_writer_left_or_failing_leaves_no_file(setup, held, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("failing_chunk", [1, 5])  # 5: the last of 23 runs in chunks of 4
+def test_a_chunk_whose_write_fails_in_the_background_leaves_no_file(
+    setup, tmp_path, monkeypatch, failing_chunk
+):
+    """The writer's thread writes a chunk while the campaign filters the next: its error
+    reaches the campaign (at the next chunk or at finish) and no file is left."""
+    meta = {"scenario_text": SHORT, "resolved_parameters": {}, "software_version": "test"}
+    write_runs = CampaignWriter._write_runs
+    calls = []
+
+    def failing(self, runs, stored):
+        calls.append(runs.start)
+        if len(calls) == failing_chunk + 1:
+            raise OSError(28, "No space left on device")
+        write_runs(self, runs, stored)
+
+    monkeypatch.setattr(CampaignWriter, "_write_runs", failing)
+    out = tmp_path / "r.h5"
+    with pytest.raises(OSError, match="No space left"), CampaignWriter(out, **meta) as writer:
+        result = run_campaign(
+            setup, n_runs=23, seed=11, chunk_runs=4, sink=writer, keep_runs=False
+        )
+        writer.finish(result)
+    assert calls == [4 * k for k in range(failing_chunk + 1)]  # nothing written after it
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_streamed_campaign_does_not_grow_with_its_runs(setup):
     """Peak numpy memory (tracemalloc traces numpy's allocations) of 8 and of 64 runs in
     chunks of 8: the same chunk buffers, plus a few bytes per run."""
