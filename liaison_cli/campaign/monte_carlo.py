@@ -346,6 +346,10 @@ def run_campaign(
     )
 
 
+#: Chunks a campaign is cut into by default, when its chunks are not at their smallest or
+#: largest: the progress steps, and the results writer (which writes a chunk while the next
+#: one is filtered) waits on its last chunk alone, 1/32 of the writing.
+CHUNKS = 32
 #: Most runs of a default chunk: 64 runs of the paper's 14-day arc hold about 300 MB of filter
 #: outputs and measurements (4.5 MB a run), whatever the number of runs.
 MAX_CHUNK_RUNS = 64
@@ -369,10 +373,10 @@ def run_bytes(n_epochs: int, n_states: int, n_observables: int) -> int:
 
 
 def default_chunk_runs(n_runs: int, *, bytes_per_run: int = 0) -> int:
-    """Runs per chunk: about 20 chunks for progress, big enough that every numba thread gets
-    whole groups of runs (batch_filter.run_filter), at most MAX_CHUNK_RUNS runs and
+    """Runs per chunk: about CHUNKS chunks, big enough that every numba thread gets whole
+    groups of runs (batch_filter.run_filter), at most MAX_CHUNK_RUNS runs and
     MAX_CHUNK_BYTES of series (:func:`run_bytes`), at least one run."""
-    chunk = min(max(8 * numba.get_num_threads(), math.ceil(n_runs / 20)), MAX_CHUNK_RUNS)
+    chunk = min(max(8 * numba.get_num_threads(), math.ceil(n_runs / CHUNKS)), MAX_CHUNK_RUNS)
     if bytes_per_run > 0:
         chunk = min(chunk, max(1, MAX_CHUNK_BYTES // bytes_per_run))
     return max(1, min(chunk, n_runs))

@@ -13,7 +13,7 @@ A chunk's runs are converted to their stored form (thinned, rounded to float32: 
 filters the next chunk (the filter kernel releases the GIL): the gzip of the per-measurement
 series, most of the writer's time, then costs the campaign little wall time on a machine with
 a second core (docs/design/streaming.md). One chunk at most is in flight: ``add`` waits for
-the previous chunk's write, and raises its error, before it hands on the next.
+the previous chunk's write (and raises its error) before it converts the next.
 """
 
 from __future__ import annotations
@@ -267,6 +267,7 @@ class CampaignWriter:
         if problems:
             raise ValueError(f"cannot write runs {chunk.first_run}..: " + "; ".join(problems))
         runs = slice(chunk.first_run, chunk.stop)
+        self._drain()  # first: one chunk's stored copies in memory at a time
         stored = []
         for field, (key, thinned) in RUN_DATASETS.items():
             if not _has(layout, field):
@@ -278,7 +279,6 @@ class CampaignWriter:
             if np.may_share_memory(data, getattr(chunk, field)):
                 data = data.copy()  # the campaign reuses its buffers for the next chunk
             stored.append((key, data))
-        self._drain()
         if self._thread is None:
             self._thread = ThreadPoolExecutor(1, thread_name_prefix="liaison-results-writer")
         self._pending = self._thread.submit(self._write_runs, runs, stored)

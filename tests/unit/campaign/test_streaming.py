@@ -194,9 +194,7 @@ def test_a_chunk_whose_write_fails_in_the_background_leaves_no_file(
     monkeypatch.setattr(CampaignWriter, "_write_runs", failing)
     out = tmp_path / "r.h5"
     with pytest.raises(OSError, match="No space left"), CampaignWriter(out, **meta) as writer:
-        result = run_campaign(
-            setup, n_runs=23, seed=11, chunk_runs=4, sink=writer, keep_runs=False
-        )
+        result = run_campaign(setup, n_runs=23, seed=11, chunk_runs=4, sink=writer, keep_runs=False)
         writer.finish(result)
     assert calls == [4 * k for k in range(failing_chunk + 1)]  # nothing written after it
     assert list(tmp_path.iterdir()) == []
