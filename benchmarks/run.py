@@ -19,6 +19,13 @@ campaign
     campaign streamed (``keep_runs=False``: as ``liaison run`` runs it, less the writing of its
     results file) and with every run's full-rate series kept in memory (the library's default),
     alternated.
+campaign-file
+    ``liaison run``'s campaign with its results file: the paper baseline's ``--file-runs`` runs
+    (default 320, ten of the default chunks) streamed into a ``CampaignWriter`` (the file in a
+    temporary directory; the writer converts each chunk and writes it in its own thread while
+    the next chunk is filtered) against the same campaign streamed without a file, alternated;
+    medians, what the file adds, seconds per 100 runs with the file (the issue's 10,000 runs
+    in under 3 minutes need 1.8 s) and the file's size.
 ephemeris
     The ephemeris model (DE405 Earth, Moon, Sun point masses and SRP, conical shadow; LUMIO
     and LPF from the paper's states mapped at 2024-04-18T21:00 TDB) against the CRTBP: a 14-day
@@ -426,6 +433,57 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
             f"{t_ref_per_run * n_runs / t_kept:.0f}x",
         ),
         ("peak resident memory of this process [MiB]", peak_mib, ""),
+    ]
+
+
+def bench_campaign_file(repeats: int, n_runs: int) -> list[tuple[str, float, str]]:
+    import tempfile
+
+    import liaison_cli
+    from liaison_cli.campaign.monte_carlo import run_campaign
+    from liaison_cli.results.campaign_writer import CampaignWriter
+    from liaison_cli.scenario import load_default_scenario
+    from liaison_cli.scenario.assemble import assemble_campaign
+
+    scenario = load_default_scenario()
+    setup, _ = assemble_campaign(scenario)
+    run_campaign(setup, n_runs=2, keep_runs=False)  # compile / load the numba cache
+    bare, with_file, sizes = [], [], []
+    with tempfile.TemporaryDirectory(prefix="liaison-bench-") as directory:
+        path = Path(directory) / "campaign.h5"
+
+        def to_file() -> None:
+            writer = CampaignWriter(
+                path,
+                scenario_text="benchmark",
+                resolved_parameters={},
+                software_version=liaison_cli.__version__,
+            )
+            with writer:
+                result = run_campaign(setup, n_runs=n_runs, sink=writer, keep_runs=False)
+                writer.finish(result)
+            sizes.append(path.stat().st_size)
+
+        for repeat in range(repeats):
+            order = (
+                (lambda: run_campaign(setup, n_runs=n_runs, keep_runs=False), bare),
+                (to_file, with_file),
+            )
+            for fn, times in order if repeat % 2 == 0 else order[::-1]:
+                start = time.perf_counter()
+                fn()
+                times.append(time.perf_counter() - start)
+                gc.collect()
+    t_bare, t_file = statistics.median(bare), statistics.median(with_file)
+    return [
+        (f"run_campaign, {n_runs} runs, streamed, no file (wall)", t_bare, "1x (baseline)"),
+        (
+            f"run_campaign, {n_runs} runs, streamed into its results file (wall)",
+            t_file,
+            f"{t_file / t_bare:.2f}x",
+        ),
+        ("  with the file, per 100 runs", t_file * 100 / n_runs, "<= 1.8 s for 10,000 in 3 min"),
+        ("  results file [MB]", sizes[-1] / 1e6, f"{sizes[-1] / n_runs / 1e3:.0f} kB a run"),
     ]
 
 
@@ -844,6 +902,7 @@ def main() -> None:
             "ephemeris",
             "ephemeris-campaign",
             "campaign",
+            "campaign-file",
             "sweep",
             "nees",
             "ccsds",
@@ -860,12 +919,19 @@ def main() -> None:
         default=2,
         help="runs of the per-run reference EKF (about a minute each)",
     )
+    parser.add_argument(
+        "--file-runs", type=int, default=320, help="runs of the campaign-file benchmark"
+    )
     parser.add_argument("--sweep-cases", type=int, default=4, help="cases of the sweep benchmark")
     parser.add_argument("--sweep-runs", type=int, default=20, help="runs per sweep case")
     args = parser.parse_args()
     if args.only in (None, "campaign"):
         print(f"paper baseline campaign; liaison: median of {args.repeats} repeats")
         _print(bench_campaign(args.repeats, args.reference_runs))
+    if args.only in (None, "campaign-file"):
+        repeats = args.repeats if args.only == "campaign-file" else min(args.repeats, 3)
+        print(f"paper baseline campaign with its results file; {repeats} alternated repeats")
+        _print(bench_campaign_file(repeats, args.file_runs))
     if args.only in (None, "propagation"):
         print(
             f"14-day propagation with STMs, hourly output, rtol = atol = {TOL:g}; "
