@@ -242,7 +242,10 @@ class CampaignWriter:
             io.write_dataset(file, item)  # through the module: the one seam tests patch
 
     def add(self, chunk: RunChunk) -> None:
-        """Write runs ``chunk.first_run .. chunk.stop - 1`` (the next ones)."""
+        """Write runs ``chunk.first_run .. chunk.stop - 1`` (the next ones): their stored form
+        is made now (the chunk's arrays may be reused once this returns) and written by the
+        writer's thread; the previous chunk's write is waited for first, and its error raised
+        here."""
         layout = self._layout
         if layout is None or self._items is None:
             raise RuntimeError("CampaignWriter.add() before start()")
