@@ -21,7 +21,7 @@ campaign
     alternated.
 campaign-file
     ``liaison run``'s campaign with its results file: the paper baseline's ``--file-runs`` runs
-    (default 320, ten of the default chunks) streamed into a ``CampaignWriter`` (the file in a
+    (default 320: 20 default chunks of 16) streamed into a ``CampaignWriter`` (the file in a
     temporary directory; the writer converts each chunk and writes it in its own thread while
     the next chunk is filtered) against the same campaign streamed without a file, alternated;
     medians, what the file adds, seconds per 100 runs with the file (the issue's 10,000 runs
