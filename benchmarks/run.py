@@ -108,6 +108,21 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
+def alternated_medians(fns: tuple[Callable[[], object], ...], repeats: int) -> list[float]:
+    """Median wall time of each of ``fns`` over ``repeats`` rounds, s: every round calls each
+    once, the order reversed every other round so that the machine's load hits all alike, and
+    collects garbage after each call so that each starts from the same heap."""
+    times: list[list[float]] = [[] for _ in fns]
+    for repeat in range(repeats):
+        order = list(zip(fns, times, strict=True))
+        for fn, own in order if repeat % 2 == 0 else order[::-1]:
+            start = time.perf_counter()
+            fn()
+            own.append(time.perf_counter() - start)
+            gc.collect()
+    return [statistics.median(own) for own in times]
+
+
 def scipy_propagation(system: CrtbpSystem, state: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The baseline: solve_ivp on state + STM with a plain Python right-hand side."""
     mu = system.mass_ratio
@@ -399,15 +414,9 @@ def bench_campaign(repeats: int, reference_runs: int) -> list[tuple[str, float, 
     # library's default) also
     # holds every run's full-rate series in memory (450 MB here, fresh pages each call).
     # Alternated (the order swapped every repeat), so that the machine's load hits both alike.
-    streamed, kept = [], []
-    for repeat in range(repeats):
-        order = ((False, streamed), (True, kept))
-        for keep, times in order if repeat % 2 == 0 else order[::-1]:
-            start = time.perf_counter()
-            run_campaign(setup, keep_runs=keep)
-            times.append(time.perf_counter() - start)
-            gc.collect()  # each repeat starts from the same heap
-    t_ours, t_kept = statistics.median(streamed), statistics.median(kept)
+    t_ours, t_kept = alternated_medians(
+        (partial(run_campaign, setup, keep_runs=False), partial(run_campaign, setup)), repeats
+    )
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     inp = prepare_campaign(setup, n_runs=reference_runs, seed=setup.monte_carlo.seed)
     start = time.perf_counter()
@@ -448,7 +457,7 @@ def bench_campaign_file(repeats: int, n_runs: int) -> list[tuple[str, float, str
     scenario = load_default_scenario()
     setup, _ = assemble_campaign(scenario)
     run_campaign(setup, n_runs=2, keep_runs=False)  # compile / load the numba cache
-    bare, with_file, sizes = [], [], []
+    sizes = []
     with tempfile.TemporaryDirectory(prefix="liaison-bench-") as directory:
         path = Path(directory) / "campaign.h5"
 
@@ -464,17 +473,8 @@ def bench_campaign_file(repeats: int, n_runs: int) -> list[tuple[str, float, str
                 writer.finish(result)
             sizes.append(path.stat().st_size)
 
-        for repeat in range(repeats):
-            order = (
-                (lambda: run_campaign(setup, n_runs=n_runs, keep_runs=False), bare),
-                (to_file, with_file),
-            )
-            for fn, times in order if repeat % 2 == 0 else order[::-1]:
-                start = time.perf_counter()
-                fn()
-                times.append(time.perf_counter() - start)
-                gc.collect()
-    t_bare, t_file = statistics.median(bare), statistics.median(with_file)
+        bare = partial(run_campaign, setup, n_runs=n_runs, keep_runs=False)
+        t_bare, t_file = alternated_medians((bare, to_file), repeats)
     return [
         (f"run_campaign, {n_runs} runs, streamed, no file (wall)", t_bare, "1x (baseline)"),
         (
