@@ -99,7 +99,6 @@ def make_nees_fixed(n_states: int, n_lanes: int):
     o_z = o_d + NN * NL  # forward substitutions
     o_acc = o_z + NN * NL  # the running sum of each lane
 
-    @numba.njit(cache=True, error_model="numpy")
     def nees_fixed(P, e, work, out):
         for lane in range(NL):
             out[lane] = 0.0
@@ -140,7 +139,14 @@ def make_nees_fixed(n_states: int, n_lanes: int):
                     total += work[o_z + i * NL + lane] * work[o_z + i * NL + lane]
                 out[lane] = total
 
-    return nees_fixed
+    # A name of its own for each size. numba names compiled code by the qualname and a
+    # per-process counter and links callees by that name, so two sizes under one qualname
+    # could take each other's code: a kernel loaded from the cache, compiled in a process
+    # where the 12-state form got counter value v, called the 18-state form compiled fresh in
+    # a process where that got v, and wrote past its workspace (``free(): invalid next size``
+    # in tests/unit/estimation/test_consistency.py, Dec 25).
+    nees_fixed.__name__ = nees_fixed.__qualname__ = f"nees_fixed_{NN}_states_{NL}_lanes"
+    return numba.njit(cache=True, error_model="numpy")(nees_fixed)
 
 
 #: The full group of the filter kernel (``batch_filter.RUN_LANES`` runs) and the state
