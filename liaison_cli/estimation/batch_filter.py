@@ -29,173 +29,37 @@ import numpy as np
 from liaison_cli.dynamics.lanes import LANE_SCRATCH_SIZE, LANES, integrate_fixed_lanes
 from liaison_cli.errors import InputError
 from liaison_cli.estimation import consistency
+from liaison_cli.estimation.group_update import (
+    GROUP_LANES,
+    GROUP_WORK_SIZE,
+    side_by_side_shape,
+    update_group,
+)
+from liaison_cli.estimation.measurement_update import (
+    H_DYN,
+    OBS_RANGE,
+    OBS_RANGE_LIGHT_TIME,
+    OBS_RANGE_RATE,
+    UPDATE_DONE,
+    UPDATE_REFUSED,
+    all_finite,
+    consider_terms,
+    measurement_partial,
+    measurement_update,
+)
 from liaison_cli.estimation.parameters import parameter_terms
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
 from liaison_cli.estimation.status import RunStatus
 from liaison_cli.estimation.time_update import block_time_update, dynamic_parameter_update
-from liaison_cli.measurements import kernels as measurement_kernels
-
-#: Observable kinds of the kernel: the codes of measurements/kernels.py, which
-#: ``measurements.observables.ObservableSpec.code`` derives from the scenario.
-OBS_RANGE = measurement_kernels.RANGE
-OBS_RANGE_RATE = measurement_kernels.RANGE_RATE
-OBS_RANGE_LIGHT_TIME = measurement_kernels.RANGE_LIGHT_TIME
 
 #: The kernel's status codes (RunStatus, estimation/status.py: the one table).
 STATUS_OK = int(RunStatus.OK)
 STATUS_INTEGRATION_FAILED = int(RunStatus.INTEGRATION_FAILED)
 STATUS_DIVERGED = int(RunStatus.DIVERGED)
 
-_H_DYN = 12  # nonzero state partials of one measurement (range-rate), before its parameters
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
-RUN_LANES = 4
-#: What :func:`_measurement_update` did with a measurement: applied it, refused it (the run
-#: diverged), or rejected it by residual editing (FilterModel.residual_edit_sigma).
-UPDATE_DONE = 0
-UPDATE_REFUSED = 1
-UPDATE_EDITED = 2
-
-
-# What a run calls every epoch is inline="always" (here, time_update, process_noise, the
-# measurement kernels): a call binds each array argument with an atomic reference count on
-# entry and exit (docs/design/numba.md, "Reference counts"). Same results, bit for bit.
-@numba.njit(cache=True, inline="always")
-def _all_finite(x):
-    """True if every element of the 1-D array ``x`` is finite."""
-    for i in range(x.shape[0]):
-        if not np.isfinite(x[i]):
-            return False
-    return True
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _measurement_partial(x, a, b, kind, frame_rate_rad_s, est_idx, est_coef, dt_ref, hidx, hval):
-    """Predicted value ``h(x)`` of the observable ``kind`` (``OBS_*``) between the initiator's
-    state block ``a`` and the transponder's ``b``, plus its estimated parameters' terms, and
-    its nonzero partials: ``H[hidx[k]] = hval[k]`` for ``k < nh``. Returns ``(h, nh)``.
-
-    The observable and its partials are the one measurement model's
-    (``measurements.kernels.observe``; ``frame_rate_rad_s``: the states' frame rotation rate,
-    rad/s, for the light-time range); a range has no velocity partials, so its six zeros are
-    left out of ``H``. Parameter term ``e`` (``est_idx[e] >= 0``) has the partial
-    ``est_coef[e, 0] + est_coef[e, 1] dt_ref`` (``dt_ref``: time since the a-priori epoch, s)
-    and adds partial times ``x[est_idx[e]]`` to ``h``: a constant bias (1, 0), a clock offset
-    on a range (1, 0), a clock drift on a range (0, 1) or on a range-rate (1, 0)."""
-    h = measurement_kernels.observe(kind, x[a : a + 6], x[b : b + 6], frame_rate_rad_s, hval)
-    if kind == OBS_RANGE:
-        for i in range(3):
-            hidx[i] = a + i
-            hidx[3 + i] = b + i
-            hval[3 + i] = hval[6 + i]
-        nh = 6
-    else:
-        for i in range(6):
-            hidx[i] = a + i
-            hidx[6 + i] = b + i
-        nh = 12
-    for e in range(est_idx.shape[0]):
-        ie = est_idx[e]
-        if ie >= 0:
-            p = est_coef[e, 0] + est_coef[e, 1] * dt_ref
-            h += p * x[ie]
-            hidx[nh] = ie
-            hval[nh] = p
-            nh += 1
-    return h, nh
-
-
-@numba.njit(cache=True, inline="always")
-def _consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
-    """The consider parameters' terms of one measurement (as :func:`_measurement_partial`'s
-    estimated ones): ``N[cidx[a]] = cval[a]`` for ``a < nc``. Returns ``(N b0, nc)``."""
-    nc = 0
-    nb = 0.0
-    for e in range(con_idx.shape[0]):
-        ic = con_idx[e]
-        if ic >= 0:
-            p = con_coef[e, 0] + con_coef[e, 1] * dt_ref
-            nb += p * b0[ic]
-            cidx[nc] = ic
-            cval[nc] = p
-            nc += 1
-    return nb, nc
-
-
-# No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
-# from numba's cache contracted different products into FMAs, so a first run and every later
-# run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _measurement_update(x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC):
-    """Scalar Joseph-form consider update of ``x``, ``P``, ``C`` (in place) with the pre-fit
-    residual ``nu``, the sparse partials ``H`` (``hidx, hval, nh``) and ``N`` (``cidx, cval,
-    nc``; ``nc = 0``: nothing considered) and noise variance ``R``; ``u``, ``Kg`` (n,), ``hC``
-    (q,) workspace. (Arrays, not tuples of them: unpacking a tuple costs reference counts on
-    every call, measurably in this innermost call.)
-
-    With ``u = P H^T + C N^T``, ``S = H P H^T + 2 H C N^T + N B N^T + R`` and ``K = u / S``, the
-    Joseph form ``(I - K H) P (I - K H)^T - (I - K H) C N^T K^T - K N C^T (I - K H)^T +
-    K (N B N^T + R) K^T`` expands to ``P - K u^T - u K^T + S K K^T`` (for any gain K: the
-    form keeps its first-order insensitivity to gain errors); ``C <- (I - K H) C - K N B``.
-    ``limits = [divergence_sigma, edit_sigma]`` (2,). Returns ``(S, code)``: ``UPDATE_DONE``;
-    ``UPDATE_REFUSED``, nothing updated, when S is not a positive finite number or ``|nu| >
-    divergence_sigma sqrt(S)``; ``UPDATE_EDITED``, nothing updated, when ``|nu| > edit_sigma
-    sqrt(S)`` (residual editing: the measurement is rejected, the run goes on).
-    """
-    n = P.shape[0]
-    q = C.shape[1]
-    nbn = 0.0
-    for a in range(nc):
-        for b in range(nc):
-            nbn += cval[a] * cval[b] * B[cidx[a], cidx[b]]
-    hph = 0.0
-    hcn = 0.0
-    for i in range(n):
-        v = 0.0
-        for k in range(nh):
-            v += P[i, hidx[k]] * hval[k]
-        u[i] = v
-    for k in range(nh):
-        hph += hval[k] * u[hidx[k]]
-        if nc > 0:
-            cn = 0.0
-            for a in range(nc):
-                cn += C[hidx[k], cidx[a]] * cval[a]
-            hcn += hval[k] * cn
-    for a in range(nc):
-        for i in range(n):
-            u[i] += C[i, cidx[a]] * cval[a]
-    S = hph + 2.0 * hcn + nbn + R
-    if not (S > 0.0) or not np.isfinite(S):
-        return S, UPDATE_REFUSED
-    if abs(nu) > limits[0] * np.sqrt(S):
-        return S, UPDATE_REFUSED
-    if abs(nu) > limits[1] * np.sqrt(S):
-        return S, UPDATE_EDITED
-    for i in range(n):
-        Kg[i] = u[i] / S
-    for i in range(n):
-        ki = Kg[i]
-        ui = u[i]
-        ski = S * ki
-        for j in range(i, n):
-            v = P[i, j] - ki * u[j] - ui * Kg[j] + ski * Kg[j]
-            P[i, j] = v
-            P[j, i] = v
-    if q > 0:
-        for j in range(q):
-            v = 0.0
-            for k in range(nh):
-                v += hval[k] * C[hidx[k], j]
-            for a in range(nc):
-                v += cval[a] * B[cidx[a], j]
-            hC[j] = v
-        for i in range(n):
-            for j in range(q):
-                C[i, j] -= Kg[i] * hC[j]
-    for i in range(n):
-        x[i] += Kg[i] * nu
-    return S, UPDATE_DONE
+RUN_LANES = GROUP_LANES  # 4
 
 
 # ---------------------------------------------------------------------------------------------
@@ -317,7 +181,7 @@ def _update_runs(
     else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (estimation/time_update.py's
     ``block_time_update`` and ``dynamic_parameter_update``, then
     :func:`~liaison_cli.estimation.process_noise.add_process_noise`), then the measurements one
-    scalar at a time; one that :func:`_measurement_update` refuses fails the run
+    scalar at a time; one that ``measurement_update`` refuses fails the run
     (``STATUS_DIVERGED``) there, the rest of its epoch left as it was; one it edits out
     (beyond ``limits[1]`` sigmas) keeps its pre-fit residual with a NaN NIS, and the run goes
     on (``limits`` (2,): the divergence and editing thresholds, sigmas of the innovation).
@@ -334,7 +198,7 @@ def _update_runs(
     est_coef, con_idx, con_coef, cr_est, cr_con)`` the observables and the spacecraft's
     dynamic parameters (FilterProblem); ``dt_ref`` s since the
     a-priori epoch; ``frame_rate_rad_s`` the rotation rate of the estimates' frame (the
-    light-time range, :func:`_measurement_partial`); ``work = (hidx, hval, cidx, cval, u, Kg,
+    light-time range, ``measurement_partial``); ``work = (hidx, hval, cidx, cval, u, Kg,
     hC, T, V)`` workspace; ``with_cr`` some spacecraft has a Cr.
 
     Tuples are indexed, not unpacked, and none is nested: numba's parfor array analysis mixed
@@ -356,7 +220,7 @@ def _update_runs(
         x = xs[rr]
         P = Ps[rr]
         C = Cs[rr]
-        if not _all_finite(x):
+        if not all_finite(x):
             _fail_run(status, fail_epoch, active, r, rr, k, STATUS_INTEGRATION_FAILED)
             n_failed += 1
             continue
@@ -370,7 +234,7 @@ def _update_runs(
                 resid[r, k - 1, jo] = np.nan
                 nis[r, k - 1, jo] = np.nan
                 continue
-            h, nh = _measurement_partial(
+            h, nh = measurement_partial(
                 x,
                 6 * initiator[jo],
                 6 * transponder[jo],
@@ -382,11 +246,11 @@ def _update_runs(
                 hidx,
                 hval,
             )
-            nb, nc = _consider_terms(con_idx[jo], con_coef[jo], dt_ref, b0, cidx, cval)
+            nb, nc = consider_terms(con_idx[jo], con_coef[jo], dt_ref, b0, cidx, cval)
             h += nb
             R = sigma[k - 1, jo] * sigma[k - 1, jo]
             nu = meas - h
-            S_nu, code = _measurement_update(
+            S_nu, code = measurement_update(
                 x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits, u, Kg, hC
             )
             if code == UPDATE_REFUSED:
@@ -395,6 +259,24 @@ def _update_runs(
                 break
             resid[r, k - 1, jo] = nu
             nis[r, k - 1, jo] = nu * nu / S_nu if code == UPDATE_DONE else np.nan
+    return n_failed
+
+
+@numba.njit(**_STEP)
+def _update_side_by_side(
+    group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book, lanes
+):
+    """:func:`_update_runs` for a full group of the paper's shape, its runs side by side
+    (estimation/group_update.py; the same results bit for bit); ``lanes = (W, failed)`` that
+    module's workspace. Returns the number of runs failed."""
+    W, failed = lanes[0], lanes[1]
+    hw = (work[0], work[1])
+    update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, hw, W, failed)
+    n_failed = 0
+    for rr in range(failed.shape[0]):
+        if failed[rr] != STATUS_OK:
+            _fail_run(book[0], book[1], group[4], r0 + rr, rr, k, failed[rr])
+            n_failed += 1
     return n_failed
 
 
@@ -496,7 +378,7 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
     # those of the inlined steps ("Dimension mismatch").
     model_id, params, n_sub = model.model_id, model.params, model.n_sub
     length_m, time_s = model.length_m, model.time_s
-    limits = np.array([model.divergence_sigma, model.edit_sigma])  # _measurement_update
+    limits = np.array([model.divergence_sigma, model.edit_sigma])  # measurement_update
     q_form, q_value = model.q_form, model.q_value
     t_s, y, sigma = problem.t_s, problem.measurements, problem.measurement_sigma
     initiator, transponder, kind = problem.initiator, problem.transponder, problem.observable_kind
@@ -529,6 +411,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         if cr_est[s] >= 0 or cr_con[s] >= 0:
             n_cr += 1
     with_cr = n_cr > 0  # some spacecraft has a dynamic parameter (Cr)
+    # the paper's shape: full groups take the side-by-side path (estimation/group_update.py)
+    side_by_side = side_by_side_shape(n, n_sc, q, with_cr, est_idx, con_idx)
     per_group = max(1, min(RUN_LANES, LANES // n_sc))
     n_groups = max((n_runs + per_group - 1) // per_group, n_threads)
     n_groups = min(n_runs, (n_groups + n_threads - 1) // n_threads * n_threads)
@@ -555,8 +439,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         V = np.empty(6)
         data = (y, sigma, resid, nis)
         links = (initiator, transponder, kind, est_idx, est_coef, con_idx, con_coef, cr_est, cr_con)
-        hidx = np.empty(_H_DYN + est_idx.shape[1], dtype=np.int64)
-        hval = np.empty(_H_DYN + est_idx.shape[1])
+        hidx = np.empty(H_DYN + est_idx.shape[1], dtype=np.int64)
+        hval = np.empty(H_DYN + est_idx.shape[1])
         cidx = np.empty(con_idx.shape[1], dtype=np.int64)
         cval = np.empty(con_idx.shape[1])
         work = (hidx, hval, cidx, cval, np.empty(n), np.empty(n), np.empty(q), T, V)
@@ -568,6 +452,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
             np.empty(nr),
             np.empty(consistency.nees_fixed_work_size(n, nr)),  # flat: a fixed shape's
         )
+        by_lanes = side_by_side and nr == GROUP_LANES
+        group_lanes = (np.zeros(GROUP_WORK_SIZE), np.empty(GROUP_LANES, dtype=np.int64))
         _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch)
         n_active = nr
         for k in range(n_epochs + 1):
@@ -577,22 +463,38 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
                 _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, with_cr)
                 process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
                 dt_ref = t_s[k] - t_s[0]
-                n_active -= _update_runs(
-                    group,
-                    Qs,
-                    B,
-                    b0,
-                    data,
-                    r0,
-                    k,
-                    links,
-                    dt_ref,
-                    frame_rate_rad_s,
-                    limits,
-                    work,
-                    book,
-                    with_cr,
-                )
+                if by_lanes:
+                    n_active -= _update_side_by_side(
+                        group,
+                        Qs,
+                        data,
+                        r0,
+                        k,
+                        links,
+                        dt_ref,
+                        frame_rate_rad_s,
+                        limits,
+                        work,
+                        book,
+                        group_lanes,
+                    )
+                else:
+                    n_active -= _update_runs(
+                        group,
+                        Qs,
+                        B,
+                        b0,
+                        data,
+                        r0,
+                        k,
+                        links,
+                        dt_ref,
+                        frame_rate_rad_s,
+                        limits,
+                        work,
+                        book,
+                        with_cr,
+                    )
             _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig)
             n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_work)
             if n_active == 0:
