@@ -15,7 +15,9 @@ their spacecraft share its SIMD lanes. The covariance time update uses the block
 (upper triangles, mirrored) and the state-noise-compensation Q (estimation/process_noise.py
 forms); scalar measurements are processed one at a time with the Joseph-form consider update
 of estimation/kalman.py (identical algebra, expanded as a symmetric rank-two update with the
-sparse measurement partial; docs/design/filters.md), which is the EKF update when q = 0.
+sparse measurement partial; docs/design/filters.md), which is the EKF update when q = 0. A full
+group of the paper's shape (two spacecraft, 12 states, no parameters) does the same arithmetic
+with its runs side by side, SIMD across them (estimation/group_update.py; the same bits).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from liaison_cli.estimation import consistency
 from liaison_cli.estimation.group_update import (
     GROUP_LANES,
     GROUP_WORK_SIZE,
+    pack_covariances,
     side_by_side_shape,
     update_group,
 )
@@ -455,6 +458,8 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
         by_lanes = side_by_side and nr == GROUP_LANES
         group_lanes = (np.zeros(GROUP_WORK_SIZE), np.empty(GROUP_LANES, dtype=np.int64))
         _start_runs(r0, x0, P0, C0, xs, Ps, Cs, status, fail_epoch)
+        if by_lanes:
+            pack_covariances(Ps, group_lanes[0])
         n_active = nr
         for k in range(n_epochs + 1):
             if k > 0:

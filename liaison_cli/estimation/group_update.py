@@ -6,8 +6,9 @@ group's ``GROUP_LANES`` runs.
 The per-run path (``block_time_update``, ``add_process_noise``, ``measurement_update``) runs
 scalar: numba runs LLVM's loop vectoriser but not its SLP vectoriser, so only a loop can become
 SIMD, and the loops of a 12 x 12 product are either too short (fully unrolled first, then
-scalar) or not innermost. Here the group's covariances and STMs are copied into one flat
-workspace ``W``, entry ``c`` of run (lane) ``l`` at ``c * GROUP_LANES + l``, and every product
+scalar) or not innermost. Here the group's covariances live in one flat workspace ``W`` for
+the whole arc (copied out after every update; the STMs copied in every epoch), entry ``c`` of
+run (lane) ``l`` at ``c * GROUP_LANES + l``, and every product
 is written as a loop over the lanes whose body is a fully unrolled row of six or twelve terms
 at constant offsets: the lane loop is then innermost, too long a body to unroll, free of
 aliasing (one array, constant offsets), and LLVM vectorises it, four runs per 256-bit vector.
@@ -15,8 +16,8 @@ aliasing (one array, constant offsets), and LLVM vectorises it, four runs per 25
 docs/design/numba.md, "The covariance algebra side by side".)
 
 Every lane does the arithmetic of the per-run path in the same order, so the results are the
-same bit for bit (tests/unit/estimation/test_group_update.py; the kernel's outputs, every
-scenario of the suite); a lane whose measurement is missing, edited or refused keeps its
+same bit for bit (tests/unit/estimation/test_group_update.py; the kernel's outputs of the
+paper's scenarios); a lane whose measurement is missing, edited or refused keeps its
 covariance by a select, not by a zero gain. The kernel takes this path for a group of exactly
 ``GROUP_LANES`` runs of the shape above (:func:`side_by_side_shape`) and the per-run path for
 anything else, so a campaign's results do not depend on its chunk size.
@@ -214,7 +215,12 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
     the same arguments but ``hw = (hidx, hval)``, ``W`` (``GROUP_WORK_SIZE``,) the lanes'
     workspace and ``failed`` (GROUP_LANES,) int64, out: ``RunStatus.OK``, or the status a run
     failed with at this epoch (``INTEGRATION_FAILED``, ``DIVERGED``; its active flag in
-    ``group[4]`` is left for the caller's ``_fail_run``)."""
+    ``group[4]`` is left for the caller's ``_fail_run``).
+
+    ``W`` holds the group's covariances from one epoch to the next (:func:`pack_covariances`
+    once, at the start); they are copied out to ``group[1]`` after the update, every epoch, for
+    the errors' sigmas and a failed run's checks, so the two agree at every epoch for every
+    run still active."""
     xs, Ps, Phi, active = group[0], group[1], group[3], group[4]
     y, sigma, resid, nis = data[0], data[1], data[2], data[3]
     initiator, transponder, kind = links[0], links[1], links[2]
@@ -225,9 +231,6 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
         if active[rr] and not all_finite(xs[rr]):
             failed[rr] = _INTEGRATION_FAILED
     for rr in range(_L):
-        for i in range(_N):
-            for j in range(_N):
-                W[(_P + _N * i + j) * _L + rr] = Ps[rr, i, j]
         for s in range(2):
             for i in range(6):
                 for m in range(6):
@@ -297,3 +300,13 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
             for i in range(_N):
                 for j in range(_N):
                     Ps[rr, i, j] = W[(_P + _N * i + j) * _L + rr]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pack_covariances(Ps, W):
+    """Copy the group's covariances ``Ps`` (GROUP_LANES, 12, 12) into ``W`` (the start of a
+    group: :func:`update_group` then keeps them there)."""
+    for rr in range(_L):
+        for i in range(_N):
+            for j in range(_N):
+                W[(_P + _N * i + j) * _L + rr] = Ps[rr, i, j]

@@ -94,6 +94,7 @@ def _run(path, case, active, limits):
         )  # fmt: skip
     else:
         lanes = (np.zeros(gu.GROUP_WORK_SIZE), np.empty(N_LANES, dtype=np.int64))
+        gu.pack_covariances(Ps, lanes[0])  # the kernel does so at the start of a group
         n_failed = bf._update_side_by_side(
             *args, data, R0, K, case["links"], 180.0, 0.0, lim, work, book, lanes
         )
