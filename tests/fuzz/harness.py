@@ -149,6 +149,12 @@ class Worker:
         if self._own_dir:
             shutil.rmtree(self.workdir, ignore_errors=True)
 
+    def start(self) -> None:
+        """Start the worker (its imports and warm-up) now, if it is not running, instead of at
+        the first case."""
+        if self.proc is None:
+            self._start()
+
     def __enter__(self) -> Worker:
         return self
 

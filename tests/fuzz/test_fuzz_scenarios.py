@@ -44,8 +44,10 @@ SWEEP = REPO / "scenarios" / "paper" / "bias_sweep.yaml"
 # leave a margin.  A case takes 0.06 s (median) to 1 s (p99) in the worker.
 EXAMPLES = int(os.environ.get("LIAISON_FUZZ_EXAMPLES", "250"))
 # If validate becomes much slower, the examples past this many seconds are not checked, and a
-# warning says how many (so CI stays bounded, and it shows).
-BUDGET_S = float(os.environ.get("LIAISON_FUZZ_BUDGET_S", "40"))
+# warning says how many (so CI stays bounded, and it shows). With the suite on two processes
+# (pytest-xdist), the other process shares the cores: 177 of the 250 examples fitted in 40 s
+# (Dec 25, cold cache), so all 250 need about 57 s; 75 s leave the margin 40 s left serially.
+BUDGET_S = float(os.environ.get("LIAISON_FUZZ_BUDGET_S", "75"))
 COLLECT = os.environ.get("LIAISON_FUZZ_COLLECT")
 RUN_TIMEOUT_S = 30.0  # a short-arc `liaison run --runs 2`: ~3 s with the kernels cached
 
@@ -53,6 +55,7 @@ RUN_TIMEOUT_S = 30.0  # a short-arc `liaison run --runs 2`: ~3 s with the kernel
 @pytest.fixture(scope="module")
 def worker():
     with harness.Worker() as w:
+        w.start()  # imports and warm-up (a cold numba cache: compiles) outside the time budget
         yield w
 
 

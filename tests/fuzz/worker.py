@@ -169,9 +169,18 @@ def main() -> None:
 
     runner = CliRunner()
     can_reset_peak = _reset_peak()
-    minimal = Path(__file__).resolve().parents[1] / "data" / "scenarios" / "minimal.yaml"
-    warm_up = {"data": minimal.read_bytes(), "args": ["validate", "{file}"]}
-    _run_case(runner, app, workdir, warm_up, can_reset_peak)
+    # Warm up on the files the cases are mutated from, so that every kernel validate may call
+    # (the baseline's halo needs the propagator) is compiled or loaded before a case's clock
+    # runs: with the suite in parallel (pytest-xdist), this file can run before any other has
+    # filled the numba cache, and a first case once spent its 10 s compiling.
+    repo = Path(__file__).resolve().parents[2]
+    for seed in (
+        repo / "tests" / "data" / "scenarios" / "minimal.yaml",
+        repo / "scenarios" / "paper" / "baseline.yaml",
+        repo / "scenarios" / "paper" / "bias_sweep.yaml",
+    ):
+        warm_up = {"data": seed.read_bytes(), "args": ["validate", "{file}"]}
+        _run_case(runner, app, workdir, warm_up, can_reset_peak)
     gc.collect()
     vm_size_kb = _status("VmSize")
     limit = vm_size_kb * 1024 + mem_limit
