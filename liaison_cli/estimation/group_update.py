@@ -29,11 +29,11 @@ import numba
 import numpy as np
 
 from liaison_cli.estimation.measurement_update import (
-    UPDATE_DONE,
     UPDATE_EDITED,
     UPDATE_REFUSED,
     all_finite,
     measurement_partial,
+    update_verdict,
 )
 from liaison_cli.estimation.status import RunStatus
 
@@ -274,11 +274,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
             r = r0 + rr
             S = W[_S * _L + rr]
             nu = W[_NU * _L + rr]
-            code = UPDATE_DONE
-            if not (S > 0.0) or not np.isfinite(S) or abs(nu) > limits[0] * np.sqrt(S):
-                code = UPDATE_REFUSED
-            elif abs(nu) > limits[1] * np.sqrt(S):
-                code = UPDATE_EDITED
+            code = update_verdict(S, nu, limits)
             if code == UPDATE_REFUSED:
                 failed[rr] = _DIVERGED
                 W[_G * _L + rr] = 0.0

@@ -92,6 +92,22 @@ def consider_terms(con_idx, con_coef, dt_ref, b0, cidx, cval):
     return nb, nc
 
 
+@numba.njit(cache=True, inline="always")
+def update_verdict(S, nu, limits):
+    """What a scalar update does with the pre-fit residual ``nu`` of innovation variance ``S``
+    (``limits = [divergence_sigma, edit_sigma]``): ``UPDATE_REFUSED`` when S is not a positive
+    finite number or ``|nu| > divergence_sigma sqrt(S)``; ``UPDATE_EDITED`` when ``|nu| >
+    edit_sigma sqrt(S)``; else ``UPDATE_DONE``. (The per-run update and the side-by-side one
+    of estimation/group_update.py both ask it.)"""
+    if not (S > 0.0) or not np.isfinite(S):
+        return UPDATE_REFUSED
+    if abs(nu) > limits[0] * np.sqrt(S):
+        return UPDATE_REFUSED
+    if abs(nu) > limits[1] * np.sqrt(S):
+        return UPDATE_EDITED
+    return UPDATE_DONE
+
+
 # No fastmath={"contract"} here: with it, the kernel compiled fresh and the same kernel loaded
 # from numba's cache contracted different products into FMAs, so a first run and every later
 # run differed by ~1e-8 relative (tests/unit/estimation/test_kernel_determinism.py).
@@ -136,12 +152,9 @@ def measurement_update(x, P, C, B, nu, R, cidx, cval, nc, hidx, hval, nh, limits
         for i in range(n):
             u[i] += C[i, cidx[a]] * cval[a]
     S = hph + 2.0 * hcn + nbn + R
-    if not (S > 0.0) or not np.isfinite(S):
-        return S, UPDATE_REFUSED
-    if abs(nu) > limits[0] * np.sqrt(S):
-        return S, UPDATE_REFUSED
-    if abs(nu) > limits[1] * np.sqrt(S):
-        return S, UPDATE_EDITED
+    code = update_verdict(S, nu, limits)
+    if code != UPDATE_DONE:
+        return S, code
     for i in range(n):
         Kg[i] = u[i] / S
     for i in range(n):
