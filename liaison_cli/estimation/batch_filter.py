@@ -53,13 +53,8 @@ from liaison_cli.estimation.measurement_update import (
 from liaison_cli.estimation.parameters import parameter_terms
 from liaison_cli.estimation.problem import FilterModel, FilterOutputs, FilterProblem
 from liaison_cli.estimation.process_noise import add_process_noise, process_noise_terms
-from liaison_cli.estimation.status import RunStatus
+from liaison_cli.estimation.status import STATUS_DIVERGED, STATUS_INTEGRATION_FAILED, STATUS_OK
 from liaison_cli.estimation.time_update import block_time_update, dynamic_parameter_update
-
-#: The kernel's status codes (RunStatus, estimation/status.py: the one table).
-STATUS_OK = int(RunStatus.OK)
-STATUS_INTEGRATION_FAILED = int(RunStatus.INTEGRATION_FAILED)
-STATUS_DIVERGED = int(RunStatus.DIVERGED)
 
 #: Most runs in one group of the kernel (their NEES factorisations run interleaved).
 RUN_LANES = GROUP_LANES  # 4
@@ -175,10 +170,27 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, wi
 
 @numba.njit(**_STEP)
 def _update_runs(
-    group, Qs, B, b0, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book, with_cr
+    group,
+    Qs,
+    B,
+    b0,
+    data,
+    r0,
+    k,
+    links,
+    dt_ref,
+    frame_rate_rad_s,
+    limits,
+    work,
+    book,
+    with_cr,
+    lanes,
+    by_lanes,
 ):
     """Time and measurement updates of the group's active runs at epoch ``k`` (``t_s[k]``).
-    Returns the number of runs failed.
+    Returns the number of runs failed. ``by_lanes``: a full group of the paper's shape, whose
+    runs go side by side (:func:`_update_side_by_side`, ``lanes`` its workspace; the same
+    bits as the per-run updates below).
 
     Per run: a propagated estimate not finite fails the run (``STATUS_INTEGRATION_FAILED``);
     else ``P <- Phi P Phi^T + Q``, ``C <- Phi C`` (estimation/time_update.py's
@@ -207,6 +219,10 @@ def _update_runs(
     Tuples are indexed, not unpacked, and none is nested: numba's parfor array analysis mixed
     up the shapes of either in an inlined step with the kernel's ("Dimension mismatch").
     """
+    if by_lanes:
+        return _update_side_by_side(
+            group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits, work, book, lanes
+        )
     xs, Ps, Cs, Phi, active = group[0], group[1], group[2], group[3], group[4]
     status, fail_epoch = book[0], book[1]
     y, sigma, resid, nis = data[0], data[1], data[2], data[3]
@@ -468,38 +484,24 @@ def _run_filter_kernel(model, problem, outputs, n_threads):
                 _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, with_cr)
                 process_noise_terms(Qs, q_value, q_form, t_s[k] - t_s[k - 1])
                 dt_ref = t_s[k] - t_s[0]
-                if by_lanes:
-                    n_active -= _update_side_by_side(
-                        group,
-                        Qs,
-                        data,
-                        r0,
-                        k,
-                        links,
-                        dt_ref,
-                        frame_rate_rad_s,
-                        limits,
-                        work,
-                        book,
-                        group_lanes,
-                    )
-                else:
-                    n_active -= _update_runs(
-                        group,
-                        Qs,
-                        B,
-                        b0,
-                        data,
-                        r0,
-                        k,
-                        links,
-                        dt_ref,
-                        frame_rate_rad_s,
-                        limits,
-                        work,
-                        book,
-                        with_cr,
-                    )
+                n_active -= _update_runs(
+                    group,
+                    Qs,
+                    B,
+                    b0,
+                    data,
+                    r0,
+                    k,
+                    links,
+                    dt_ref,
+                    frame_rate_rad_s,
+                    limits,
+                    work,
+                    book,
+                    with_cr,
+                    group_lanes,
+                    by_lanes,
+                )
             _record_errors(xs, Ps, active, truth, true_params, r0, k, es, err, sig)
             n_active -= _record_nees(Ps, es, active, r0, k, nees, status, fail_epoch, nees_work)
             if n_active == 0:

@@ -35,11 +35,7 @@ from liaison_cli.estimation.measurement_update import (
     measurement_partial,
     update_verdict,
 )
-from liaison_cli.estimation.status import RunStatus
-
-_OK = int(RunStatus.OK)
-_INTEGRATION_FAILED = int(RunStatus.INTEGRATION_FAILED)
-_DIVERGED = int(RunStatus.DIVERGED)
+from liaison_cli.estimation.status import STATUS_DIVERGED, STATUS_INTEGRATION_FAILED, STATUS_OK
 
 #: Runs side by side (the filter kernel's ``RUN_LANES``).
 GROUP_LANES = 4
@@ -227,9 +223,9 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
     est_idx, est_coef = links[3], links[4]
     hidx, hval = hw[0], hw[1]
     for rr in range(_L):
-        failed[rr] = _OK
+        failed[rr] = STATUS_OK
         if active[rr] and not all_finite(xs[rr]):
-            failed[rr] = _INTEGRATION_FAILED
+            failed[rr] = STATUS_INTEGRATION_FAILED
     for rr in range(_L):
         for s in range(2):
             for i in range(6):
@@ -241,7 +237,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
         R = sigma[k - 1, jo] * sigma[k - 1, jo]
         for rr in range(_L):
             W[_G * _L + rr] = 0.0
-            if not active[rr] or failed[rr] != _OK:
+            if not active[rr] or failed[rr] != STATUS_OK:
                 continue
             r = r0 + rr
             meas = y[r, k - 1, jo]
@@ -276,7 +272,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
             nu = W[_NU * _L + rr]
             code = update_verdict(S, nu, limits)
             if code == UPDATE_REFUSED:
-                failed[rr] = _DIVERGED
+                failed[rr] = STATUS_DIVERGED
                 W[_G * _L + rr] = 0.0
                 continue
             resid[r, k - 1, jo] = nu
@@ -292,7 +288,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
                 for i in range(_N):
                     xs[rr, i] += W[(_K + i) * _L + rr] * nu
     for rr in range(_L):
-        if active[rr] and failed[rr] != _INTEGRATION_FAILED:
+        if active[rr] and failed[rr] != STATUS_INTEGRATION_FAILED:
             for i in range(_N):
                 for j in range(_N):
                     Ps[rr, i, j] = W[(_P + _N * i + j) * _L + rr]

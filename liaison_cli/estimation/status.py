@@ -28,3 +28,9 @@ class RunStatus(enum.IntEnum):
 
 #: code -> label of every status (the results file's ``status_codes`` / ``status_names``).
 STATUS_NAMES = {status: status.label for status in RunStatus}
+
+#: The codes as plain ints, as the numba kernels write and compare them
+#: (estimation/batch_filter.py, estimation/group_update.py).
+STATUS_OK = int(RunStatus.OK)
+STATUS_INTEGRATION_FAILED = int(RunStatus.INTEGRATION_FAILED)
+STATUS_DIVERGED = int(RunStatus.DIVERGED)

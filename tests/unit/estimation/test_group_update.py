@@ -86,18 +86,14 @@ def _run(path, case, active, limits):
         np.empty(6),
     )
     lim = np.array(limits, dtype=np.float64)
-    args = (group, case["Qs"])
-    if path == "per run":
-        n_failed = bf._update_runs(
-            *args, np.empty((0, 0)), np.empty(0), data, R0, K, case["links"], 180.0, 0.0, lim,
-            work, book, False,
-        )  # fmt: skip
-    else:
-        lanes = (np.zeros(gu.GROUP_WORK_SIZE), np.empty(N_LANES, dtype=np.int64))
+    lanes = (np.zeros(gu.GROUP_WORK_SIZE), np.empty(N_LANES, dtype=np.int64))
+    by_lanes = path == "side by side"
+    if by_lanes:
         gu.pack_covariances(Ps, lanes[0])  # the kernel does so at the start of a group
-        n_failed = bf._update_side_by_side(
-            *args, data, R0, K, case["links"], 180.0, 0.0, lim, work, book, lanes
-        )
+    n_failed = bf._update_runs(
+        group, case["Qs"], np.empty((0, 0)), np.empty(0), data, R0, K, case["links"], 180.0,
+        0.0, lim, work, book, False, lanes, by_lanes,
+    )  # fmt: skip
     return {"xs": xs, "Ps": Ps, "active": act, "resid": resid, "nis": nis, "status": status,
             "fail_epoch": fail_epoch, "n_failed": np.array(n_failed)}  # fmt: skip
 
