@@ -16,7 +16,9 @@ import numba
 import numpy as np
 
 from liaison_cli.dynamics import dop853_tableau as _dop853
+from liaison_cli.dynamics import crtbp_lanes
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID
+from liaison_cli.dynamics.crtbp_lanes_step import crtbp_lanes_step
 from liaison_cli.dynamics.ephemeris import (
     EPHEMERIS_MODEL_ID,
     P_GM_EARTH,
@@ -61,8 +63,11 @@ _E_KUNIT = 27  # P0 AU^2 A / m: the SRP constant per unit Cr
 _E_DACR = 28  # 3 entries: d acc / d Cr, canonical units (the Cr column's forcing)
 _E_FIELDS = _E_DACR + 3
 _LANE_EPH = _LANE_ONE + 2 * _N_MAX + 3 + 9 + 9
+_LANE_COLUMNS = _LANE_EPH + _E_FIELDS * LANES  # the CRTBP's column-by-column step (crtbp_lanes)
 #: Length of the scratch array ``S`` of :func:`integrate_fixed_lanes`.
-LANE_SCRATCH_SIZE = _LANE_EPH + _E_FIELDS * LANES
+LANE_SCRATCH_SIZE = _LANE_COLUMNS + crtbp_lanes.COLUMN_SCRATCH_SIZE
+if crtbp_lanes.LANES != LANES:
+    raise ImportError("dynamics/crtbp_lanes.py must have the lanes integrator's LANES")
 
 
 def _stage_pattern() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -488,8 +493,24 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, with_c
     (tests/unit/estimation/test_batch_filter_speed_equivalence.py). Each step evaluates its first
     stage afresh (no first-same-as-last reuse), so a single step costs 12 evaluations, not 13.
     """
-    nw = (_N_MAX if with_cr else _N_STM if with_stm else 6) * LANES
     h = (t1 - t0) / n_steps
+    if model_id == CRTBP_MODEL_ID and with_stm and not with_cr:
+        # the same bits, about 1.5x faster: the STM column by column (dynamics/crtbp_lanes.py)
+        C = S[_LANE_COLUMNS:]
+        for lane in range(LANES):
+            C[crtbp_lanes.O_MU + lane] = params[lane, 0]
+        for _ in range(n_steps):
+            crtbp_lanes_step(y, h, C)
+    else:
+        _integrate_stages(model_id, params, y, t0, h, n_steps, with_stm, with_cr, K, S)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _integrate_stages(model_id, params, y, t0, h, n_steps, with_stm, with_cr, K, S):
+    """:func:`integrate_fixed_lanes`' ``n_steps`` steps of length ``h`` from ``t0``, stage by
+    stage over every component (any model; the CRTBP with its STM takes the column-by-column
+    step of dynamics/crtbp_lanes.py instead, with the same results)."""
+    nw = (_N_MAX if with_cr else _N_STM if with_stm else 6) * LANES
     t = t0
     if model_id == EPHEMERIS_MODEL_ID:
         _ephemeris_lanes_setup(params, S)

@@ -165,13 +165,29 @@ def _time_update(W, Qs):
 @numba.njit(**_LANES)
 def _innovation(W, hidx, nh, R):
     """``u = P H^T``, ``S = H P H^T + R`` for every lane (``measurement_update``'s sums, in its
-    order; the consider terms it adds are zero here)."""
+    order; the consider terms it adds are zero here). ``u``'s twelve sums advance one partial at
+    a time, a loop over the lanes with the twelve products as its body, so that it vectorises
+    (``c`` is clamped to the state's indices so that LLVM can rule out a negative index)."""
+    for i in range(_N):
+        for lane in range(_L):
+            W[(_U + i) * _L + lane] = 0.0
+    for k in range(nh):
+        c = min(max(hidx[k], 0), _N - 1)
+        for lane in range(_L):
+            hk = W[(_H + k) * _L + lane]
+            W[(_U + 0) * _L + lane] += W[(_P + _N * 0 + c) * _L + lane] * hk
+            W[(_U + 1) * _L + lane] += W[(_P + _N * 1 + c) * _L + lane] * hk
+            W[(_U + 2) * _L + lane] += W[(_P + _N * 2 + c) * _L + lane] * hk
+            W[(_U + 3) * _L + lane] += W[(_P + _N * 3 + c) * _L + lane] * hk
+            W[(_U + 4) * _L + lane] += W[(_P + _N * 4 + c) * _L + lane] * hk
+            W[(_U + 5) * _L + lane] += W[(_P + _N * 5 + c) * _L + lane] * hk
+            W[(_U + 6) * _L + lane] += W[(_P + _N * 6 + c) * _L + lane] * hk
+            W[(_U + 7) * _L + lane] += W[(_P + _N * 7 + c) * _L + lane] * hk
+            W[(_U + 8) * _L + lane] += W[(_P + _N * 8 + c) * _L + lane] * hk
+            W[(_U + 9) * _L + lane] += W[(_P + _N * 9 + c) * _L + lane] * hk
+            W[(_U + 10) * _L + lane] += W[(_P + _N * 10 + c) * _L + lane] * hk
+            W[(_U + 11) * _L + lane] += W[(_P + _N * 11 + c) * _L + lane] * hk
     for lane in range(_L):
-        for i in range(_N):
-            v = 0.0
-            for k in range(nh):
-                v += W[(_P + _N * i + hidx[k]) * _L + lane] * W[(_H + k) * _L + lane]
-            W[(_U + i) * _L + lane] = v
         hph = 0.0
         for k in range(nh):
             hph += W[(_H + k) * _L + lane] * W[(_U + hidx[k]) * _L + lane]
