@@ -199,14 +199,21 @@ def step_source() -> str:
     lines.append(f"            for lane in range({LANES}):")
     lines.append(f"                S[{O_YC} + i * {LANES} + lane] = y[(6 + 6 * i + j) * {LANES} + lane]")
     lines += _stage_lines("column_stage", O_YC, O_KC, "        ")
+    # the weights' sums into the workspace (stores into y at a run-time column stayed scalar),
+    # then copied out
     lines.append(f"        for lane in range({LANES}):")
     for c in range(6):
         value = _stage_sum(f"S[{O_YC + c * LANES} + lane]", O_KC, _STAGES, c)
-        lines.append(f"            y[(6 + 6 * {c} + j) * {LANES} + lane] = {value}")
+        lines.append(f"            S[{O_YC + c * LANES} + lane] = {value}")
+    lines.append("        for i in range(6):")
+    lines.append(f"            for lane in range({LANES}):")
+    lines.append(f"                y[(6 + 6 * i + j) * {LANES} + lane] = S[{O_YC} + i * {LANES} + lane]")
     lines.append(f"    for lane in range({LANES}):")
     for c in range(6):
         value = _stage_sum(f"S[{O_Y + c * LANES} + lane]", O_KX, _STAGES, c)
-        lines.append(f"        y[{c * LANES} + lane] = {value}")
+        lines.append(f"        S[{O_Y + c * LANES} + lane] = {value}")
+    lines.append(f"    for m in range({_W}):")
+    lines.append(f"        y[m] = S[{O_Y} + m]")
     return "\n".join(lines) + "\n"
 
 

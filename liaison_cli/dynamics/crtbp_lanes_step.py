@@ -345,16 +345,21 @@ def crtbp_lanes_step(y, h, S):
                 ((S[1240 + lane] + ((a41 * S[1288 + lane] + a42 * S[1432 + lane]) + (a43 * S[1480 + lane] + a44 * S[1528 + lane]))) + ((a45 * S[1576 + lane] + a46 * S[1624 + lane]) + (a47 * S[1672 + lane] + a48 * S[1720 + lane]))) + (a49 * S[1768 + lane]),
             )
         for lane in range(8):
-            y[(6 + 6 * 0 + j) * 8 + lane] = (S[1200 + lane] + ((a50 * S[1248 + lane] + a51 * S[1488 + lane]) + (a52 * S[1536 + lane] + a53 * S[1584 + lane]))) + ((a54 * S[1632 + lane] + a55 * S[1680 + lane]) + (a56 * S[1728 + lane] + a57 * S[1776 + lane]))
-            y[(6 + 6 * 1 + j) * 8 + lane] = (S[1208 + lane] + ((a50 * S[1256 + lane] + a51 * S[1496 + lane]) + (a52 * S[1544 + lane] + a53 * S[1592 + lane]))) + ((a54 * S[1640 + lane] + a55 * S[1688 + lane]) + (a56 * S[1736 + lane] + a57 * S[1784 + lane]))
-            y[(6 + 6 * 2 + j) * 8 + lane] = (S[1216 + lane] + ((a50 * S[1264 + lane] + a51 * S[1504 + lane]) + (a52 * S[1552 + lane] + a53 * S[1600 + lane]))) + ((a54 * S[1648 + lane] + a55 * S[1696 + lane]) + (a56 * S[1744 + lane] + a57 * S[1792 + lane]))
-            y[(6 + 6 * 3 + j) * 8 + lane] = (S[1224 + lane] + ((a50 * S[1272 + lane] + a51 * S[1512 + lane]) + (a52 * S[1560 + lane] + a53 * S[1608 + lane]))) + ((a54 * S[1656 + lane] + a55 * S[1704 + lane]) + (a56 * S[1752 + lane] + a57 * S[1800 + lane]))
-            y[(6 + 6 * 4 + j) * 8 + lane] = (S[1232 + lane] + ((a50 * S[1280 + lane] + a51 * S[1520 + lane]) + (a52 * S[1568 + lane] + a53 * S[1616 + lane]))) + ((a54 * S[1664 + lane] + a55 * S[1712 + lane]) + (a56 * S[1760 + lane] + a57 * S[1808 + lane]))
-            y[(6 + 6 * 5 + j) * 8 + lane] = (S[1240 + lane] + ((a50 * S[1288 + lane] + a51 * S[1528 + lane]) + (a52 * S[1576 + lane] + a53 * S[1624 + lane]))) + ((a54 * S[1672 + lane] + a55 * S[1720 + lane]) + (a56 * S[1768 + lane] + a57 * S[1816 + lane]))
+            S[1200 + lane] = (S[1200 + lane] + ((a50 * S[1248 + lane] + a51 * S[1488 + lane]) + (a52 * S[1536 + lane] + a53 * S[1584 + lane]))) + ((a54 * S[1632 + lane] + a55 * S[1680 + lane]) + (a56 * S[1728 + lane] + a57 * S[1776 + lane]))
+            S[1208 + lane] = (S[1208 + lane] + ((a50 * S[1256 + lane] + a51 * S[1496 + lane]) + (a52 * S[1544 + lane] + a53 * S[1592 + lane]))) + ((a54 * S[1640 + lane] + a55 * S[1688 + lane]) + (a56 * S[1736 + lane] + a57 * S[1784 + lane]))
+            S[1216 + lane] = (S[1216 + lane] + ((a50 * S[1264 + lane] + a51 * S[1504 + lane]) + (a52 * S[1552 + lane] + a53 * S[1600 + lane]))) + ((a54 * S[1648 + lane] + a55 * S[1696 + lane]) + (a56 * S[1744 + lane] + a57 * S[1792 + lane]))
+            S[1224 + lane] = (S[1224 + lane] + ((a50 * S[1272 + lane] + a51 * S[1512 + lane]) + (a52 * S[1560 + lane] + a53 * S[1608 + lane]))) + ((a54 * S[1656 + lane] + a55 * S[1704 + lane]) + (a56 * S[1752 + lane] + a57 * S[1800 + lane]))
+            S[1232 + lane] = (S[1232 + lane] + ((a50 * S[1280 + lane] + a51 * S[1520 + lane]) + (a52 * S[1568 + lane] + a53 * S[1616 + lane]))) + ((a54 * S[1664 + lane] + a55 * S[1712 + lane]) + (a56 * S[1760 + lane] + a57 * S[1808 + lane]))
+            S[1240 + lane] = (S[1240 + lane] + ((a50 * S[1288 + lane] + a51 * S[1528 + lane]) + (a52 * S[1576 + lane] + a53 * S[1624 + lane]))) + ((a54 * S[1672 + lane] + a55 * S[1720 + lane]) + (a56 * S[1768 + lane] + a57 * S[1816 + lane]))
+        for i in range(6):
+            for lane in range(8):
+                y[(6 + 6 * i + j) * 8 + lane] = S[1200 + i * 8 + lane]
     for lane in range(8):
-        y[0 + lane] = (S[0 + lane] + ((a50 * S[48 + lane] + a51 * S[288 + lane]) + (a52 * S[336 + lane] + a53 * S[384 + lane]))) + ((a54 * S[432 + lane] + a55 * S[480 + lane]) + (a56 * S[528 + lane] + a57 * S[576 + lane]))
-        y[8 + lane] = (S[8 + lane] + ((a50 * S[56 + lane] + a51 * S[296 + lane]) + (a52 * S[344 + lane] + a53 * S[392 + lane]))) + ((a54 * S[440 + lane] + a55 * S[488 + lane]) + (a56 * S[536 + lane] + a57 * S[584 + lane]))
-        y[16 + lane] = (S[16 + lane] + ((a50 * S[64 + lane] + a51 * S[304 + lane]) + (a52 * S[352 + lane] + a53 * S[400 + lane]))) + ((a54 * S[448 + lane] + a55 * S[496 + lane]) + (a56 * S[544 + lane] + a57 * S[592 + lane]))
-        y[24 + lane] = (S[24 + lane] + ((a50 * S[72 + lane] + a51 * S[312 + lane]) + (a52 * S[360 + lane] + a53 * S[408 + lane]))) + ((a54 * S[456 + lane] + a55 * S[504 + lane]) + (a56 * S[552 + lane] + a57 * S[600 + lane]))
-        y[32 + lane] = (S[32 + lane] + ((a50 * S[80 + lane] + a51 * S[320 + lane]) + (a52 * S[368 + lane] + a53 * S[416 + lane]))) + ((a54 * S[464 + lane] + a55 * S[512 + lane]) + (a56 * S[560 + lane] + a57 * S[608 + lane]))
-        y[40 + lane] = (S[40 + lane] + ((a50 * S[88 + lane] + a51 * S[328 + lane]) + (a52 * S[376 + lane] + a53 * S[424 + lane]))) + ((a54 * S[472 + lane] + a55 * S[520 + lane]) + (a56 * S[568 + lane] + a57 * S[616 + lane]))
+        S[0 + lane] = (S[0 + lane] + ((a50 * S[48 + lane] + a51 * S[288 + lane]) + (a52 * S[336 + lane] + a53 * S[384 + lane]))) + ((a54 * S[432 + lane] + a55 * S[480 + lane]) + (a56 * S[528 + lane] + a57 * S[576 + lane]))
+        S[8 + lane] = (S[8 + lane] + ((a50 * S[56 + lane] + a51 * S[296 + lane]) + (a52 * S[344 + lane] + a53 * S[392 + lane]))) + ((a54 * S[440 + lane] + a55 * S[488 + lane]) + (a56 * S[536 + lane] + a57 * S[584 + lane]))
+        S[16 + lane] = (S[16 + lane] + ((a50 * S[64 + lane] + a51 * S[304 + lane]) + (a52 * S[352 + lane] + a53 * S[400 + lane]))) + ((a54 * S[448 + lane] + a55 * S[496 + lane]) + (a56 * S[544 + lane] + a57 * S[592 + lane]))
+        S[24 + lane] = (S[24 + lane] + ((a50 * S[72 + lane] + a51 * S[312 + lane]) + (a52 * S[360 + lane] + a53 * S[408 + lane]))) + ((a54 * S[456 + lane] + a55 * S[504 + lane]) + (a56 * S[552 + lane] + a57 * S[600 + lane]))
+        S[32 + lane] = (S[32 + lane] + ((a50 * S[80 + lane] + a51 * S[320 + lane]) + (a52 * S[368 + lane] + a53 * S[416 + lane]))) + ((a54 * S[464 + lane] + a55 * S[512 + lane]) + (a56 * S[560 + lane] + a57 * S[608 + lane]))
+        S[40 + lane] = (S[40 + lane] + ((a50 * S[88 + lane] + a51 * S[328 + lane]) + (a52 * S[376 + lane] + a53 * S[424 + lane]))) + ((a54 * S[472 + lane] + a55 * S[520 + lane]) + (a56 * S[568 + lane] + a57 * S[616 + lane]))
+    for m in range(48):
+        y[m] = S[0 + m]

@@ -251,6 +251,10 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
     for jo in range(y.shape[2]):
         nh = 0
         R = sigma[k - 1, jo] * sigma[k - 1, jo]
+        # the observable's link ends and parameter terms once, not per lane (each view of a
+        # row costs an atomic reference count pair; docs/design/numba.md)
+        a, b, kind_jo = 6 * initiator[jo], 6 * transponder[jo], kind[jo]
+        est_idx_jo, est_coef_jo = est_idx[jo], est_coef[jo]
         for rr in range(_L):
             W[_G * _L + rr] = 0.0
             if not active[rr] or failed[rr] != STATUS_OK:
@@ -262,16 +266,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
                 nis[r, k - 1, jo] = np.nan
                 continue
             h, nh = measurement_partial(
-                xs[rr],
-                6 * initiator[jo],
-                6 * transponder[jo],
-                kind[jo],
-                frame_rate_rad_s,
-                est_idx[jo],
-                est_coef[jo],
-                dt_ref,
-                hidx,
-                hval,
+                xs[rr], a, b, kind_jo, frame_rate_rad_s, est_idx_jo, est_coef_jo, dt_ref, hidx, hval
             )
             for i in range(nh):
                 W[(_H + i) * _L + rr] = hval[i]
