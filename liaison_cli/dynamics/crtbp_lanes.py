@@ -38,9 +38,12 @@ _STAGES = _dop853.N_STAGES  # 12
 O_Y = 0  # the state at the step's start
 O_KX = O_Y + _W  # the state's stage derivatives, stage s at O_KX + s * _W
 O_G = O_KX + _STAGES * _W  # g00 g01 g02 g11 g12 g22 of the gravity gradient at each stage
-O_YC = O_G + _STAGES * _W  # one STM column at the step's start
-O_KC = O_YC + _W  # the column's stage derivatives
-O_MU = O_KC + _STAGES * _W  # each lane's mass ratio (staged by the caller)
+#: STM columns integrated side by side (independent dependency chains for the out-of-order core)
+COLUMNS_PER_PASS = 2
+O_YC = O_G + _STAGES * _W  # the pass's STM columns at the step's start, column m at O_YC + m * _W
+O_KC = O_YC + COLUMNS_PER_PASS * _W  # their stage derivatives, column m's stage s at
+# O_KC + (m * _STAGES + s) * _W
+O_MU = O_KC + COLUMNS_PER_PASS * _STAGES * _W  # each lane's mass ratio (staged by the caller)
 
 
 def stage_coefficients() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -102,9 +105,9 @@ def state_stage(S, lane, o, x0, x1, x2, v0, v1, v2):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def column_stage(S, lane, o, p0, p1, p2, q0, q1, q2):
+def column_stage(S, lane, o, kc, p0, p1, p2, q0, q1, q2):
     """Lane ``lane``'s derivative of one STM column at the stage input ``(p, q)`` into
-    ``S[O_KC + o:]``, with the stage's gravity gradient from ``S[O_G + o:]``: the formulas of
+    ``S[kc + o:]``, with the stage's gravity gradient from ``S[O_G + o:]``: the formulas of
     ``lanes._crtbp_derivatives_lanes``, in its order."""
     g = O_G + o + lane
     g00 = S[g]
@@ -113,7 +116,7 @@ def column_stage(S, lane, o, p0, p1, p2, q0, q1, q2):
     g11 = S[g + 3 * LANES]
     g12 = S[g + 4 * LANES]
     g22 = S[g + 5 * LANES]
-    k = O_KC + o + lane
+    k = kc + o + lane
     S[k] = q0
     S[k + LANES] = q1
     S[k + 2 * LANES] = q2
@@ -151,19 +154,24 @@ def _stage_sum(start: str, k_base: int, s: int, c: int) -> str:
     return expr
 
 
-def _stage_lines(fn: str, in_base: int, k_base: int, indent: str) -> list[str]:
+def _stage_lines(blocks: list[tuple[str, int, int]], indent: str) -> list[str]:
+    """Each stage's loop over the lanes: for every block ``(fn, in_base, k_base)`` (the state:
+    ``state_stage``, or one of the pass's columns: ``column_stage``) ``fn`` at its stage
+    input, in the order given."""
     lines = []
     for s in range(_STAGES):
         lines.append(f"{indent}# stage {s}")
         lines.append(f"{indent}for lane in range({LANES}):")
-        args = []
-        for c in range(6):
-            start = f"S[{in_base + c * LANES} + lane]"
-            args.append(start if s == 0 else _stage_sum(start, k_base, s, c))
-        lines.append(f"{indent}    {fn}(")
-        lines.append(f"{indent}        S, lane, {s * _W},")
-        lines += [f"{indent}        {a}," for a in args]
-        lines.append(f"{indent}    )")
+        for fn, in_base, k_base in blocks:
+            args = []
+            for c in range(6):
+                start = f"S[{in_base + c * LANES} + lane]"
+                args.append(start if s == 0 else _stage_sum(start, k_base, s, c))
+            lines.append(f"{indent}    {fn}(")
+            where = f"{s * _W}" if fn == "state_stage" else f"{s * _W}, {k_base}"
+            lines.append(f"{indent}        S, lane, {where},")
+            lines += [f"{indent}        {a}," for a in args]
+            lines.append(f"{indent}    )")
     return lines
 
 
@@ -193,21 +201,44 @@ def step_source() -> str:
         f"    for m in range({_W}):",
         f"        S[{O_Y} + m] = y[m]",
     ]
-    lines += _stage_lines("state_stage", O_Y, O_KX, "    ")
-    lines.append(f"    for j in range(6):  # the STM column by column: component (6 + 6 i + j)")
-    lines.append("        for i in range(6):")
-    lines.append(f"            for lane in range({LANES}):")
-    lines.append(f"                S[{O_YC} + i * {LANES} + lane] = y[(6 + 6 * i + j) * {LANES} + lane]")
-    lines += _stage_lines("column_stage", O_YC, O_KC, "        ")
-    # the weights' sums into the workspace (stores into y at a run-time column stayed scalar),
-    # then copied out
-    lines.append(f"        for lane in range({LANES}):")
-    for c in range(6):
-        value = _stage_sum(f"S[{O_YC + c * LANES} + lane]", O_KC, _STAGES, c)
-        lines.append(f"            S[{O_YC + c * LANES} + lane] = {value}")
-    lines.append("        for i in range(6):")
-    lines.append(f"            for lane in range({LANES}):")
-    lines.append(f"                y[(6 + 6 * i + j) * {LANES} + lane] = S[{O_YC} + i * {LANES} + lane]")
+    P = COLUMNS_PER_PASS
+    columns = [("column_stage", O_YC + m * _W, O_KC + m * _STAGES * _W) for m in range(P)]
+
+    def pass_lines(j0: str, indent: str) -> list[str]:
+        """Columns j0 .. j0 + P - 1 copied in, or (after their stages) their weights' sums
+        into the workspace (stores into y at a run-time column stayed scalar) and out."""
+        copy_in = [
+            f"{indent}for m in range({P}):",
+            f"{indent}    for i in range(6):",
+            f"{indent}        for lane in range({LANES}):",
+            f"{indent}            S[{O_YC} + m * {_W} + i * {LANES} + lane] = "
+            f"y[(6 + 6 * i + {j0} + m) * {LANES} + lane]",
+        ]
+        out = [f"{indent}for lane in range({LANES}):"]
+        for _, in_base, k_base in columns:
+            for c in range(6):
+                value = _stage_sum(f"S[{in_base + c * LANES} + lane]", k_base, _STAGES, c)
+                out.append(f"{indent}    S[{in_base + c * LANES} + lane] = {value}")
+        out += [
+            f"{indent}for m in range({P}):",
+            f"{indent}    for i in range(6):",
+            f"{indent}        for lane in range({LANES}):",
+            f"{indent}            y[(6 + 6 * i + {j0} + m) * {LANES} + lane] = "
+            f"S[{O_YC} + m * {_W} + i * {LANES} + lane]",
+        ]
+        return copy_in, out
+
+    # the first pass's columns ride along with the state's stages (each needs the stage's
+    # gravity gradient only), so that their work hides the state's sqrt and division latency
+    copy_in, out = pass_lines("0", "    ")
+    lines += copy_in
+    lines += _stage_lines([("state_stage", O_Y, O_KX), *columns], "    ")
+    lines += out
+    copy_in, out = pass_lines("j0", "        ")
+    lines.append(f"    for j0 in range({P}, 6, {P}):  # columns j0 .. j0 + {P - 1}: components 6 + 6 i + j")
+    lines += copy_in
+    lines += _stage_lines(columns, "        ")
+    lines += out
     lines.append(f"    for lane in range({LANES}):")
     for c in range(6):
         value = _stage_sum(f"S[{O_Y + c * LANES} + lane]", O_KX, _STAGES, c)

@@ -123,10 +123,17 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, wi
     n_traj = xs.shape[0] * n_sc
     n_batches = (n_traj + LANES - 1) // LANES
     for bt in range(n_batches):
+        # (run, spacecraft) of each lane counted on, not divided out (an integer division by the
+        # run-time n_sc costs tens of cycles, and this runs for every lane and epoch)
+        rr0, s0 = (bt * LANES) // n_sc, (bt * LANES) % n_sc
+        rr, s = rr0, s0
         for lane in range(LANES):
             qq = bt * LANES + lane
-            rr = qq // n_sc
-            s = qq % n_sc
+            if lane > 0:
+                s += 1
+                if s == n_sc:
+                    s = 0
+                    rr += 1
             use = False
             if qq < n_traj:
                 use = active[rr]
@@ -152,12 +159,16 @@ def _propagate_group(dynamics, t0, t1, xs, Phi, Psi, active, truth, k, lanes, wi
                 elif not use:  # an idle lane: its row's own (finite) Cr
                     PL[bt, lane, slot] = params[rr, s, slot] if qq < n_traj else params[0, 0, slot]
         integrate_fixed_lanes(model_id, PL[bt], Y, t0, t1, n_sub, True, with_cr, Kst, S)
+        rr, s = rr0, s0
         for lane in range(LANES):
             qq = bt * LANES + lane
+            if lane > 0:
+                s += 1
+                if s == n_sc:
+                    s = 0
+                    rr += 1
             if qq >= n_traj:
                 break
-            rr = qq // n_sc
-            s = qq % n_sc
             if not active[rr]:
                 continue
             for i in range(6):
