@@ -8,12 +8,13 @@ together, stage by stage: each stage sums up to nine earlier stages over 336 num
 13 x 384 stage array (40 KB) fills the first-level cache. But the variational equations are
 linear: given the state's stages, each column ``j`` of the STM obeys ``d(phi_j)/dt =
 [[0, I], [G, Omega]] phi_j`` alone, ``G`` the gravity gradient at each stage. So the step first
-integrates the state (6 components) through its 12 stages, keeping ``G`` at each, then each of
-the six columns through its own 12 stages: 48 numbers a stage, every stage sum in registers,
-the whole workspace 17 KB. The arithmetic is the lanes integrator's, term for term and in its
-order (the stage sums four terms a pass, ``_stage_sum``; the right-hand side of
-``_crtbp_derivatives_lanes``), so the results are the same bit for bit
-(tests/unit/dynamics/test_crtbp_lanes_step.py), about 1.5x faster.
+integrates the state (6 components) through its 12 stages, keeping ``G`` at each, then the
+six columns, ``COLUMNS_PER_PASS`` at a time, through their own 12 stages: 48 numbers a stage and
+column, every stage sum one expression in registers, the whole workspace about 20 KB; the first
+pass's columns ride along with the state's stages. The arithmetic is the lanes integrator's,
+term for term and in its order (the stage sums four terms a pass, ``_stage_sum``; the
+right-hand side of ``_crtbp_derivatives_lanes``), so the results are the same bit for bit
+(tests/unit/dynamics/test_crtbp_lanes_step.py), 1.65-1.8x faster (docs/design/numba.md).
 
 The step is generated, not written by hand, because each stage's sum has its own terms (the
 tableau's nonzero coefficients): written out at constant offsets in one array, the loop over
@@ -143,12 +144,14 @@ def _stage_sum(start: str, k_base: int, s: int, c: int) -> str:
             f"a{first + p + i} * S[{k_base + _IDX[s, p + i] * _W + c * LANES} + lane]"
             for i in range(r)
         ]
-        term = {
-            1: lambda: t[0],
-            2: lambda: f"{t[0]} + {t[1]}",
-            3: lambda: f"({t[0]} + {t[1]}) + {t[2]}",
-            4: lambda: f"({t[0]} + {t[1]}) + ({t[2]} + {t[3]})",
-        }[r]()
+        if r == 4:
+            term = f"({t[0]} + {t[1]}) + ({t[2]} + {t[3]})"
+        elif r == 3:
+            term = f"({t[0]} + {t[1]}) + {t[2]}"
+        elif r == 2:
+            term = f"{t[0]} + {t[1]}"
+        else:
+            term = t[0]
         expr = f"({expr}) + ({term})" if p else f"{expr} + ({term})"
         p += r
     return expr
@@ -235,7 +238,7 @@ def step_source() -> str:
     lines += _stage_lines([("state_stage", O_Y, O_KX), *columns], "    ")
     lines += out
     copy_in, out = pass_lines("j0", "        ")
-    lines.append(f"    for j0 in range({P}, 6, {P}):  # columns j0 .. j0 + {P - 1}: components 6 + 6 i + j")
+    lines.append(f"    for j0 in range({P}, 6, {P}):  # columns j0 .. j0 + {P - 1}: 6 + 6 i + j")
     lines += copy_in
     lines += _stage_lines(columns, "        ")
     lines += out
@@ -251,6 +254,7 @@ def step_source() -> str:
 if __name__ == "__main__":  # python -m liaison_cli.dynamics.crtbp_lanes [path]
     from pathlib import Path
 
-    target = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_name("crtbp_lanes_step.py")
+    default = Path(__file__).with_name("crtbp_lanes_step.py")
+    target = Path(sys.argv[1]) if len(sys.argv) > 1 else default
     target.write_text(step_source())
     print(f"wrote {target}")

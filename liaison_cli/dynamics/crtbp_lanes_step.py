@@ -445,7 +445,7 @@ def crtbp_lanes_step(y, h, S):
         for i in range(6):
             for lane in range(8):
                 y[(6 + 6 * i + 0 + m) * 8 + lane] = S[1200 + m * 48 + i * 8 + lane]
-    for j0 in range(2, 6, 2):  # columns j0 .. j0 + 1: components 6 + 6 i + j
+    for j0 in range(2, 6, 2):  # columns j0 .. j0 + 1: 6 + 6 i + j
         for m in range(2):
             for i in range(6):
                 for lane in range(8):

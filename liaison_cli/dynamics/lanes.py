@@ -15,8 +15,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from liaison_cli.dynamics import dop853_tableau as _dop853
 from liaison_cli.dynamics import crtbp_lanes
+from liaison_cli.dynamics import dop853_tableau as _dop853
 from liaison_cli.dynamics.crtbp import CRTBP_MODEL_ID
 from liaison_cli.dynamics.crtbp_lanes_step import crtbp_lanes_step
 from liaison_cli.dynamics.ephemeris import (
@@ -495,7 +495,7 @@ def integrate_fixed_lanes(model_id, params, y, t0, t1, n_steps, with_stm, with_c
     """
     h = (t1 - t0) / n_steps
     if model_id == CRTBP_MODEL_ID and with_stm and not with_cr:
-        # the same bits, about 1.5x faster: the STM column by column (dynamics/crtbp_lanes.py)
+        # the same bits, 1.65-1.8x faster: the STM column by column (dynamics/crtbp_lanes.py)
         C = S[_LANE_COLUMNS:]
         for lane in range(LANES):
             C[crtbp_lanes.O_MU + lane] = params[lane, 0]

@@ -166,8 +166,9 @@ def _time_update(W, Qs):
 def _innovation(W, hidx, nh, R):
     """``u = P H^T``, ``S = H P H^T + R`` for every lane (``measurement_update``'s sums, in its
     order; the consider terms it adds are zero here). ``u``'s twelve sums advance one partial at
-    a time, a loop over the lanes with the twelve products as its body, so that it vectorises
-    (``c`` is clamped to the state's indices so that LLVM can rule out a negative index)."""
+    a time, a loop over the lanes with the twelve products as its body, so that no sum waits on
+    another's loads (2.1x faster than twelve sums one after the other; still scalar code: LLVM
+    unrolls the four lanes; ``c`` is clamped to the state's indices, which they are)."""
     for i in range(_N):
         for lane in range(_L):
             W[(_U + i) * _L + lane] = 0.0
@@ -251,8 +252,7 @@ def update_group(group, Qs, data, r0, k, links, dt_ref, frame_rate_rad_s, limits
     for jo in range(y.shape[2]):
         nh = 0
         R = sigma[k - 1, jo] * sigma[k - 1, jo]
-        # the observable's link ends and parameter terms once, not per lane (each view of a
-        # row costs an atomic reference count pair; docs/design/numba.md)
+        # the observable's link ends and parameter rows once, not per lane
         a, b, kind_jo = 6 * initiator[jo], 6 * transponder[jo], kind[jo]
         est_idx_jo, est_coef_jo = est_idx[jo], est_coef[jo]
         for rr in range(_L):

@@ -34,8 +34,9 @@ def _both_paths(lane_params, y0, h, n_steps):
     slow = y0.copy()
     K = np.empty((13, 42 * L))
     S = np.zeros(lk.LANE_SCRATCH_SIZE)
-    lk.integrate_fixed_lanes(CRTBP_MODEL_ID, lane_params, fast, 0.0, h * n_steps, n_steps,
-                             True, False, K, S)
+    lk.integrate_fixed_lanes(
+        CRTBP_MODEL_ID, lane_params, fast, 0.0, h * n_steps, n_steps, True, False, K, S
+    )
     S2 = np.zeros(lk.LANE_SCRATCH_SIZE)
     lk._integrate_stages(CRTBP_MODEL_ID, lane_params, slow, 0.0, h, n_steps, True, False, K, S2)
     return fast, slow
