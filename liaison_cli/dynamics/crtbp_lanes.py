@@ -40,7 +40,7 @@ O_Y = 0  # the state at the step's start
 O_KX = O_Y + _W  # the state's stage derivatives, stage s at O_KX + s * _W
 O_G = O_KX + _STAGES * _W  # g00 g01 g02 g11 g12 g22 of the gravity gradient at each stage
 #: STM columns integrated side by side (independent dependency chains for the out-of-order core)
-COLUMNS_PER_PASS = 2
+COLUMNS_PER_PASS = 1
 O_YC = O_G + _STAGES * _W  # the pass's STM columns at the step's start, column m at O_YC + m * _W
 O_KC = O_YC + COLUMNS_PER_PASS * _W  # their stage derivatives, column m's stage s at
 # O_KC + (m * _STAGES + s) * _W

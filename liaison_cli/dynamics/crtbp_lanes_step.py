@@ -76,7 +76,7 @@ def crtbp_lanes_step(y, h, S):
     a57 = h * COEFFICIENTS[57]
     for m in range(48):
         S[0 + m] = y[m]
-    for m in range(2):
+    for m in range(1):
         for i in range(6):
             for lane in range(8):
                 S[1200 + m * 48 + i * 8 + lane] = y[(6 + 6 * i + 0 + m) * 8 + lane]
@@ -92,22 +92,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane],
         )
         column_stage(
-            S, lane, 0, 1296,
+            S, lane, 0, 1248,
             S[1200 + lane],
             S[1208 + lane],
             S[1216 + lane],
             S[1224 + lane],
             S[1232 + lane],
             S[1240 + lane],
-        )
-        column_stage(
-            S, lane, 0, 1872,
-            S[1248 + lane],
-            S[1256 + lane],
-            S[1264 + lane],
-            S[1272 + lane],
-            S[1280 + lane],
-            S[1288 + lane],
         )
     # stage 1
     for lane in range(8):
@@ -121,22 +112,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + (a0 * S[88 + lane]),
         )
         column_stage(
-            S, lane, 48, 1296,
-            S[1200 + lane] + (a0 * S[1296 + lane]),
-            S[1208 + lane] + (a0 * S[1304 + lane]),
-            S[1216 + lane] + (a0 * S[1312 + lane]),
-            S[1224 + lane] + (a0 * S[1320 + lane]),
-            S[1232 + lane] + (a0 * S[1328 + lane]),
-            S[1240 + lane] + (a0 * S[1336 + lane]),
-        )
-        column_stage(
-            S, lane, 48, 1872,
-            S[1248 + lane] + (a0 * S[1872 + lane]),
-            S[1256 + lane] + (a0 * S[1880 + lane]),
-            S[1264 + lane] + (a0 * S[1888 + lane]),
-            S[1272 + lane] + (a0 * S[1896 + lane]),
-            S[1280 + lane] + (a0 * S[1904 + lane]),
-            S[1288 + lane] + (a0 * S[1912 + lane]),
+            S, lane, 48, 1248,
+            S[1200 + lane] + (a0 * S[1248 + lane]),
+            S[1208 + lane] + (a0 * S[1256 + lane]),
+            S[1216 + lane] + (a0 * S[1264 + lane]),
+            S[1224 + lane] + (a0 * S[1272 + lane]),
+            S[1232 + lane] + (a0 * S[1280 + lane]),
+            S[1240 + lane] + (a0 * S[1288 + lane]),
         )
     # stage 2
     for lane in range(8):
@@ -150,22 +132,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + (a1 * S[88 + lane] + a2 * S[136 + lane]),
         )
         column_stage(
-            S, lane, 96, 1296,
-            S[1200 + lane] + (a1 * S[1296 + lane] + a2 * S[1344 + lane]),
-            S[1208 + lane] + (a1 * S[1304 + lane] + a2 * S[1352 + lane]),
-            S[1216 + lane] + (a1 * S[1312 + lane] + a2 * S[1360 + lane]),
-            S[1224 + lane] + (a1 * S[1320 + lane] + a2 * S[1368 + lane]),
-            S[1232 + lane] + (a1 * S[1328 + lane] + a2 * S[1376 + lane]),
-            S[1240 + lane] + (a1 * S[1336 + lane] + a2 * S[1384 + lane]),
-        )
-        column_stage(
-            S, lane, 96, 1872,
-            S[1248 + lane] + (a1 * S[1872 + lane] + a2 * S[1920 + lane]),
-            S[1256 + lane] + (a1 * S[1880 + lane] + a2 * S[1928 + lane]),
-            S[1264 + lane] + (a1 * S[1888 + lane] + a2 * S[1936 + lane]),
-            S[1272 + lane] + (a1 * S[1896 + lane] + a2 * S[1944 + lane]),
-            S[1280 + lane] + (a1 * S[1904 + lane] + a2 * S[1952 + lane]),
-            S[1288 + lane] + (a1 * S[1912 + lane] + a2 * S[1960 + lane]),
+            S, lane, 96, 1248,
+            S[1200 + lane] + (a1 * S[1248 + lane] + a2 * S[1296 + lane]),
+            S[1208 + lane] + (a1 * S[1256 + lane] + a2 * S[1304 + lane]),
+            S[1216 + lane] + (a1 * S[1264 + lane] + a2 * S[1312 + lane]),
+            S[1224 + lane] + (a1 * S[1272 + lane] + a2 * S[1320 + lane]),
+            S[1232 + lane] + (a1 * S[1280 + lane] + a2 * S[1328 + lane]),
+            S[1240 + lane] + (a1 * S[1288 + lane] + a2 * S[1336 + lane]),
         )
     # stage 3
     for lane in range(8):
@@ -179,22 +152,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + (a3 * S[88 + lane] + a4 * S[184 + lane]),
         )
         column_stage(
-            S, lane, 144, 1296,
-            S[1200 + lane] + (a3 * S[1296 + lane] + a4 * S[1392 + lane]),
-            S[1208 + lane] + (a3 * S[1304 + lane] + a4 * S[1400 + lane]),
-            S[1216 + lane] + (a3 * S[1312 + lane] + a4 * S[1408 + lane]),
-            S[1224 + lane] + (a3 * S[1320 + lane] + a4 * S[1416 + lane]),
-            S[1232 + lane] + (a3 * S[1328 + lane] + a4 * S[1424 + lane]),
-            S[1240 + lane] + (a3 * S[1336 + lane] + a4 * S[1432 + lane]),
-        )
-        column_stage(
-            S, lane, 144, 1872,
-            S[1248 + lane] + (a3 * S[1872 + lane] + a4 * S[1968 + lane]),
-            S[1256 + lane] + (a3 * S[1880 + lane] + a4 * S[1976 + lane]),
-            S[1264 + lane] + (a3 * S[1888 + lane] + a4 * S[1984 + lane]),
-            S[1272 + lane] + (a3 * S[1896 + lane] + a4 * S[1992 + lane]),
-            S[1280 + lane] + (a3 * S[1904 + lane] + a4 * S[2000 + lane]),
-            S[1288 + lane] + (a3 * S[1912 + lane] + a4 * S[2008 + lane]),
+            S, lane, 144, 1248,
+            S[1200 + lane] + (a3 * S[1248 + lane] + a4 * S[1344 + lane]),
+            S[1208 + lane] + (a3 * S[1256 + lane] + a4 * S[1352 + lane]),
+            S[1216 + lane] + (a3 * S[1264 + lane] + a4 * S[1360 + lane]),
+            S[1224 + lane] + (a3 * S[1272 + lane] + a4 * S[1368 + lane]),
+            S[1232 + lane] + (a3 * S[1280 + lane] + a4 * S[1376 + lane]),
+            S[1240 + lane] + (a3 * S[1288 + lane] + a4 * S[1384 + lane]),
         )
     # stage 4
     for lane in range(8):
@@ -208,22 +172,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + ((a5 * S[88 + lane] + a6 * S[184 + lane]) + a7 * S[232 + lane]),
         )
         column_stage(
-            S, lane, 192, 1296,
-            S[1200 + lane] + ((a5 * S[1296 + lane] + a6 * S[1392 + lane]) + a7 * S[1440 + lane]),
-            S[1208 + lane] + ((a5 * S[1304 + lane] + a6 * S[1400 + lane]) + a7 * S[1448 + lane]),
-            S[1216 + lane] + ((a5 * S[1312 + lane] + a6 * S[1408 + lane]) + a7 * S[1456 + lane]),
-            S[1224 + lane] + ((a5 * S[1320 + lane] + a6 * S[1416 + lane]) + a7 * S[1464 + lane]),
-            S[1232 + lane] + ((a5 * S[1328 + lane] + a6 * S[1424 + lane]) + a7 * S[1472 + lane]),
-            S[1240 + lane] + ((a5 * S[1336 + lane] + a6 * S[1432 + lane]) + a7 * S[1480 + lane]),
-        )
-        column_stage(
-            S, lane, 192, 1872,
-            S[1248 + lane] + ((a5 * S[1872 + lane] + a6 * S[1968 + lane]) + a7 * S[2016 + lane]),
-            S[1256 + lane] + ((a5 * S[1880 + lane] + a6 * S[1976 + lane]) + a7 * S[2024 + lane]),
-            S[1264 + lane] + ((a5 * S[1888 + lane] + a6 * S[1984 + lane]) + a7 * S[2032 + lane]),
-            S[1272 + lane] + ((a5 * S[1896 + lane] + a6 * S[1992 + lane]) + a7 * S[2040 + lane]),
-            S[1280 + lane] + ((a5 * S[1904 + lane] + a6 * S[2000 + lane]) + a7 * S[2048 + lane]),
-            S[1288 + lane] + ((a5 * S[1912 + lane] + a6 * S[2008 + lane]) + a7 * S[2056 + lane]),
+            S, lane, 192, 1248,
+            S[1200 + lane] + ((a5 * S[1248 + lane] + a6 * S[1344 + lane]) + a7 * S[1392 + lane]),
+            S[1208 + lane] + ((a5 * S[1256 + lane] + a6 * S[1352 + lane]) + a7 * S[1400 + lane]),
+            S[1216 + lane] + ((a5 * S[1264 + lane] + a6 * S[1360 + lane]) + a7 * S[1408 + lane]),
+            S[1224 + lane] + ((a5 * S[1272 + lane] + a6 * S[1368 + lane]) + a7 * S[1416 + lane]),
+            S[1232 + lane] + ((a5 * S[1280 + lane] + a6 * S[1376 + lane]) + a7 * S[1424 + lane]),
+            S[1240 + lane] + ((a5 * S[1288 + lane] + a6 * S[1384 + lane]) + a7 * S[1432 + lane]),
         )
     # stage 5
     for lane in range(8):
@@ -237,22 +192,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + ((a8 * S[88 + lane] + a9 * S[232 + lane]) + a10 * S[280 + lane]),
         )
         column_stage(
-            S, lane, 240, 1296,
-            S[1200 + lane] + ((a8 * S[1296 + lane] + a9 * S[1440 + lane]) + a10 * S[1488 + lane]),
-            S[1208 + lane] + ((a8 * S[1304 + lane] + a9 * S[1448 + lane]) + a10 * S[1496 + lane]),
-            S[1216 + lane] + ((a8 * S[1312 + lane] + a9 * S[1456 + lane]) + a10 * S[1504 + lane]),
-            S[1224 + lane] + ((a8 * S[1320 + lane] + a9 * S[1464 + lane]) + a10 * S[1512 + lane]),
-            S[1232 + lane] + ((a8 * S[1328 + lane] + a9 * S[1472 + lane]) + a10 * S[1520 + lane]),
-            S[1240 + lane] + ((a8 * S[1336 + lane] + a9 * S[1480 + lane]) + a10 * S[1528 + lane]),
-        )
-        column_stage(
-            S, lane, 240, 1872,
-            S[1248 + lane] + ((a8 * S[1872 + lane] + a9 * S[2016 + lane]) + a10 * S[2064 + lane]),
-            S[1256 + lane] + ((a8 * S[1880 + lane] + a9 * S[2024 + lane]) + a10 * S[2072 + lane]),
-            S[1264 + lane] + ((a8 * S[1888 + lane] + a9 * S[2032 + lane]) + a10 * S[2080 + lane]),
-            S[1272 + lane] + ((a8 * S[1896 + lane] + a9 * S[2040 + lane]) + a10 * S[2088 + lane]),
-            S[1280 + lane] + ((a8 * S[1904 + lane] + a9 * S[2048 + lane]) + a10 * S[2096 + lane]),
-            S[1288 + lane] + ((a8 * S[1912 + lane] + a9 * S[2056 + lane]) + a10 * S[2104 + lane]),
+            S, lane, 240, 1248,
+            S[1200 + lane] + ((a8 * S[1248 + lane] + a9 * S[1392 + lane]) + a10 * S[1440 + lane]),
+            S[1208 + lane] + ((a8 * S[1256 + lane] + a9 * S[1400 + lane]) + a10 * S[1448 + lane]),
+            S[1216 + lane] + ((a8 * S[1264 + lane] + a9 * S[1408 + lane]) + a10 * S[1456 + lane]),
+            S[1224 + lane] + ((a8 * S[1272 + lane] + a9 * S[1416 + lane]) + a10 * S[1464 + lane]),
+            S[1232 + lane] + ((a8 * S[1280 + lane] + a9 * S[1424 + lane]) + a10 * S[1472 + lane]),
+            S[1240 + lane] + ((a8 * S[1288 + lane] + a9 * S[1432 + lane]) + a10 * S[1480 + lane]),
         )
     # stage 6
     for lane in range(8):
@@ -266,22 +212,13 @@ def crtbp_lanes_step(y, h, S):
             S[40 + lane] + ((a11 * S[88 + lane] + a12 * S[232 + lane]) + (a13 * S[280 + lane] + a14 * S[328 + lane])),
         )
         column_stage(
-            S, lane, 288, 1296,
-            S[1200 + lane] + ((a11 * S[1296 + lane] + a12 * S[1440 + lane]) + (a13 * S[1488 + lane] + a14 * S[1536 + lane])),
-            S[1208 + lane] + ((a11 * S[1304 + lane] + a12 * S[1448 + lane]) + (a13 * S[1496 + lane] + a14 * S[1544 + lane])),
-            S[1216 + lane] + ((a11 * S[1312 + lane] + a12 * S[1456 + lane]) + (a13 * S[1504 + lane] + a14 * S[1552 + lane])),
-            S[1224 + lane] + ((a11 * S[1320 + lane] + a12 * S[1464 + lane]) + (a13 * S[1512 + lane] + a14 * S[1560 + lane])),
-            S[1232 + lane] + ((a11 * S[1328 + lane] + a12 * S[1472 + lane]) + (a13 * S[1520 + lane] + a14 * S[1568 + lane])),
-            S[1240 + lane] + ((a11 * S[1336 + lane] + a12 * S[1480 + lane]) + (a13 * S[1528 + lane] + a14 * S[1576 + lane])),
-        )
-        column_stage(
-            S, lane, 288, 1872,
-            S[1248 + lane] + ((a11 * S[1872 + lane] + a12 * S[2016 + lane]) + (a13 * S[2064 + lane] + a14 * S[2112 + lane])),
-            S[1256 + lane] + ((a11 * S[1880 + lane] + a12 * S[2024 + lane]) + (a13 * S[2072 + lane] + a14 * S[2120 + lane])),
-            S[1264 + lane] + ((a11 * S[1888 + lane] + a12 * S[2032 + lane]) + (a13 * S[2080 + lane] + a14 * S[2128 + lane])),
-            S[1272 + lane] + ((a11 * S[1896 + lane] + a12 * S[2040 + lane]) + (a13 * S[2088 + lane] + a14 * S[2136 + lane])),
-            S[1280 + lane] + ((a11 * S[1904 + lane] + a12 * S[2048 + lane]) + (a13 * S[2096 + lane] + a14 * S[2144 + lane])),
-            S[1288 + lane] + ((a11 * S[1912 + lane] + a12 * S[2056 + lane]) + (a13 * S[2104 + lane] + a14 * S[2152 + lane])),
+            S, lane, 288, 1248,
+            S[1200 + lane] + ((a11 * S[1248 + lane] + a12 * S[1392 + lane]) + (a13 * S[1440 + lane] + a14 * S[1488 + lane])),
+            S[1208 + lane] + ((a11 * S[1256 + lane] + a12 * S[1400 + lane]) + (a13 * S[1448 + lane] + a14 * S[1496 + lane])),
+            S[1216 + lane] + ((a11 * S[1264 + lane] + a12 * S[1408 + lane]) + (a13 * S[1456 + lane] + a14 * S[1504 + lane])),
+            S[1224 + lane] + ((a11 * S[1272 + lane] + a12 * S[1416 + lane]) + (a13 * S[1464 + lane] + a14 * S[1512 + lane])),
+            S[1232 + lane] + ((a11 * S[1280 + lane] + a12 * S[1424 + lane]) + (a13 * S[1472 + lane] + a14 * S[1520 + lane])),
+            S[1240 + lane] + ((a11 * S[1288 + lane] + a12 * S[1432 + lane]) + (a13 * S[1480 + lane] + a14 * S[1528 + lane])),
         )
     # stage 7
     for lane in range(8):
@@ -295,22 +232,13 @@ def crtbp_lanes_step(y, h, S):
             (S[40 + lane] + ((a15 * S[88 + lane] + a16 * S[232 + lane]) + (a17 * S[280 + lane] + a18 * S[328 + lane]))) + (a19 * S[376 + lane]),
         )
         column_stage(
-            S, lane, 336, 1296,
-            (S[1200 + lane] + ((a15 * S[1296 + lane] + a16 * S[1440 + lane]) + (a17 * S[1488 + lane] + a18 * S[1536 + lane]))) + (a19 * S[1584 + lane]),
-            (S[1208 + lane] + ((a15 * S[1304 + lane] + a16 * S[1448 + lane]) + (a17 * S[1496 + lane] + a18 * S[1544 + lane]))) + (a19 * S[1592 + lane]),
-            (S[1216 + lane] + ((a15 * S[1312 + lane] + a16 * S[1456 + lane]) + (a17 * S[1504 + lane] + a18 * S[1552 + lane]))) + (a19 * S[1600 + lane]),
-            (S[1224 + lane] + ((a15 * S[1320 + lane] + a16 * S[1464 + lane]) + (a17 * S[1512 + lane] + a18 * S[1560 + lane]))) + (a19 * S[1608 + lane]),
-            (S[1232 + lane] + ((a15 * S[1328 + lane] + a16 * S[1472 + lane]) + (a17 * S[1520 + lane] + a18 * S[1568 + lane]))) + (a19 * S[1616 + lane]),
-            (S[1240 + lane] + ((a15 * S[1336 + lane] + a16 * S[1480 + lane]) + (a17 * S[1528 + lane] + a18 * S[1576 + lane]))) + (a19 * S[1624 + lane]),
-        )
-        column_stage(
-            S, lane, 336, 1872,
-            (S[1248 + lane] + ((a15 * S[1872 + lane] + a16 * S[2016 + lane]) + (a17 * S[2064 + lane] + a18 * S[2112 + lane]))) + (a19 * S[2160 + lane]),
-            (S[1256 + lane] + ((a15 * S[1880 + lane] + a16 * S[2024 + lane]) + (a17 * S[2072 + lane] + a18 * S[2120 + lane]))) + (a19 * S[2168 + lane]),
-            (S[1264 + lane] + ((a15 * S[1888 + lane] + a16 * S[2032 + lane]) + (a17 * S[2080 + lane] + a18 * S[2128 + lane]))) + (a19 * S[2176 + lane]),
-            (S[1272 + lane] + ((a15 * S[1896 + lane] + a16 * S[2040 + lane]) + (a17 * S[2088 + lane] + a18 * S[2136 + lane]))) + (a19 * S[2184 + lane]),
-            (S[1280 + lane] + ((a15 * S[1904 + lane] + a16 * S[2048 + lane]) + (a17 * S[2096 + lane] + a18 * S[2144 + lane]))) + (a19 * S[2192 + lane]),
-            (S[1288 + lane] + ((a15 * S[1912 + lane] + a16 * S[2056 + lane]) + (a17 * S[2104 + lane] + a18 * S[2152 + lane]))) + (a19 * S[2200 + lane]),
+            S, lane, 336, 1248,
+            (S[1200 + lane] + ((a15 * S[1248 + lane] + a16 * S[1392 + lane]) + (a17 * S[1440 + lane] + a18 * S[1488 + lane]))) + (a19 * S[1536 + lane]),
+            (S[1208 + lane] + ((a15 * S[1256 + lane] + a16 * S[1400 + lane]) + (a17 * S[1448 + lane] + a18 * S[1496 + lane]))) + (a19 * S[1544 + lane]),
+            (S[1216 + lane] + ((a15 * S[1264 + lane] + a16 * S[1408 + lane]) + (a17 * S[1456 + lane] + a18 * S[1504 + lane]))) + (a19 * S[1552 + lane]),
+            (S[1224 + lane] + ((a15 * S[1272 + lane] + a16 * S[1416 + lane]) + (a17 * S[1464 + lane] + a18 * S[1512 + lane]))) + (a19 * S[1560 + lane]),
+            (S[1232 + lane] + ((a15 * S[1280 + lane] + a16 * S[1424 + lane]) + (a17 * S[1472 + lane] + a18 * S[1520 + lane]))) + (a19 * S[1568 + lane]),
+            (S[1240 + lane] + ((a15 * S[1288 + lane] + a16 * S[1432 + lane]) + (a17 * S[1480 + lane] + a18 * S[1528 + lane]))) + (a19 * S[1576 + lane]),
         )
     # stage 8
     for lane in range(8):
@@ -324,22 +252,13 @@ def crtbp_lanes_step(y, h, S):
             (S[40 + lane] + ((a20 * S[88 + lane] + a21 * S[232 + lane]) + (a22 * S[280 + lane] + a23 * S[328 + lane]))) + (a24 * S[376 + lane] + a25 * S[424 + lane]),
         )
         column_stage(
-            S, lane, 384, 1296,
-            (S[1200 + lane] + ((a20 * S[1296 + lane] + a21 * S[1440 + lane]) + (a22 * S[1488 + lane] + a23 * S[1536 + lane]))) + (a24 * S[1584 + lane] + a25 * S[1632 + lane]),
-            (S[1208 + lane] + ((a20 * S[1304 + lane] + a21 * S[1448 + lane]) + (a22 * S[1496 + lane] + a23 * S[1544 + lane]))) + (a24 * S[1592 + lane] + a25 * S[1640 + lane]),
-            (S[1216 + lane] + ((a20 * S[1312 + lane] + a21 * S[1456 + lane]) + (a22 * S[1504 + lane] + a23 * S[1552 + lane]))) + (a24 * S[1600 + lane] + a25 * S[1648 + lane]),
-            (S[1224 + lane] + ((a20 * S[1320 + lane] + a21 * S[1464 + lane]) + (a22 * S[1512 + lane] + a23 * S[1560 + lane]))) + (a24 * S[1608 + lane] + a25 * S[1656 + lane]),
-            (S[1232 + lane] + ((a20 * S[1328 + lane] + a21 * S[1472 + lane]) + (a22 * S[1520 + lane] + a23 * S[1568 + lane]))) + (a24 * S[1616 + lane] + a25 * S[1664 + lane]),
-            (S[1240 + lane] + ((a20 * S[1336 + lane] + a21 * S[1480 + lane]) + (a22 * S[1528 + lane] + a23 * S[1576 + lane]))) + (a24 * S[1624 + lane] + a25 * S[1672 + lane]),
-        )
-        column_stage(
-            S, lane, 384, 1872,
-            (S[1248 + lane] + ((a20 * S[1872 + lane] + a21 * S[2016 + lane]) + (a22 * S[2064 + lane] + a23 * S[2112 + lane]))) + (a24 * S[2160 + lane] + a25 * S[2208 + lane]),
-            (S[1256 + lane] + ((a20 * S[1880 + lane] + a21 * S[2024 + lane]) + (a22 * S[2072 + lane] + a23 * S[2120 + lane]))) + (a24 * S[2168 + lane] + a25 * S[2216 + lane]),
-            (S[1264 + lane] + ((a20 * S[1888 + lane] + a21 * S[2032 + lane]) + (a22 * S[2080 + lane] + a23 * S[2128 + lane]))) + (a24 * S[2176 + lane] + a25 * S[2224 + lane]),
-            (S[1272 + lane] + ((a20 * S[1896 + lane] + a21 * S[2040 + lane]) + (a22 * S[2088 + lane] + a23 * S[2136 + lane]))) + (a24 * S[2184 + lane] + a25 * S[2232 + lane]),
-            (S[1280 + lane] + ((a20 * S[1904 + lane] + a21 * S[2048 + lane]) + (a22 * S[2096 + lane] + a23 * S[2144 + lane]))) + (a24 * S[2192 + lane] + a25 * S[2240 + lane]),
-            (S[1288 + lane] + ((a20 * S[1912 + lane] + a21 * S[2056 + lane]) + (a22 * S[2104 + lane] + a23 * S[2152 + lane]))) + (a24 * S[2200 + lane] + a25 * S[2248 + lane]),
+            S, lane, 384, 1248,
+            (S[1200 + lane] + ((a20 * S[1248 + lane] + a21 * S[1392 + lane]) + (a22 * S[1440 + lane] + a23 * S[1488 + lane]))) + (a24 * S[1536 + lane] + a25 * S[1584 + lane]),
+            (S[1208 + lane] + ((a20 * S[1256 + lane] + a21 * S[1400 + lane]) + (a22 * S[1448 + lane] + a23 * S[1496 + lane]))) + (a24 * S[1544 + lane] + a25 * S[1592 + lane]),
+            (S[1216 + lane] + ((a20 * S[1264 + lane] + a21 * S[1408 + lane]) + (a22 * S[1456 + lane] + a23 * S[1504 + lane]))) + (a24 * S[1552 + lane] + a25 * S[1600 + lane]),
+            (S[1224 + lane] + ((a20 * S[1272 + lane] + a21 * S[1416 + lane]) + (a22 * S[1464 + lane] + a23 * S[1512 + lane]))) + (a24 * S[1560 + lane] + a25 * S[1608 + lane]),
+            (S[1232 + lane] + ((a20 * S[1280 + lane] + a21 * S[1424 + lane]) + (a22 * S[1472 + lane] + a23 * S[1520 + lane]))) + (a24 * S[1568 + lane] + a25 * S[1616 + lane]),
+            (S[1240 + lane] + ((a20 * S[1288 + lane] + a21 * S[1432 + lane]) + (a22 * S[1480 + lane] + a23 * S[1528 + lane]))) + (a24 * S[1576 + lane] + a25 * S[1624 + lane]),
         )
     # stage 9
     for lane in range(8):
@@ -353,22 +272,13 @@ def crtbp_lanes_step(y, h, S):
             (S[40 + lane] + ((a26 * S[88 + lane] + a27 * S[232 + lane]) + (a28 * S[280 + lane] + a29 * S[328 + lane]))) + ((a30 * S[376 + lane] + a31 * S[424 + lane]) + a32 * S[472 + lane]),
         )
         column_stage(
-            S, lane, 432, 1296,
-            (S[1200 + lane] + ((a26 * S[1296 + lane] + a27 * S[1440 + lane]) + (a28 * S[1488 + lane] + a29 * S[1536 + lane]))) + ((a30 * S[1584 + lane] + a31 * S[1632 + lane]) + a32 * S[1680 + lane]),
-            (S[1208 + lane] + ((a26 * S[1304 + lane] + a27 * S[1448 + lane]) + (a28 * S[1496 + lane] + a29 * S[1544 + lane]))) + ((a30 * S[1592 + lane] + a31 * S[1640 + lane]) + a32 * S[1688 + lane]),
-            (S[1216 + lane] + ((a26 * S[1312 + lane] + a27 * S[1456 + lane]) + (a28 * S[1504 + lane] + a29 * S[1552 + lane]))) + ((a30 * S[1600 + lane] + a31 * S[1648 + lane]) + a32 * S[1696 + lane]),
-            (S[1224 + lane] + ((a26 * S[1320 + lane] + a27 * S[1464 + lane]) + (a28 * S[1512 + lane] + a29 * S[1560 + lane]))) + ((a30 * S[1608 + lane] + a31 * S[1656 + lane]) + a32 * S[1704 + lane]),
-            (S[1232 + lane] + ((a26 * S[1328 + lane] + a27 * S[1472 + lane]) + (a28 * S[1520 + lane] + a29 * S[1568 + lane]))) + ((a30 * S[1616 + lane] + a31 * S[1664 + lane]) + a32 * S[1712 + lane]),
-            (S[1240 + lane] + ((a26 * S[1336 + lane] + a27 * S[1480 + lane]) + (a28 * S[1528 + lane] + a29 * S[1576 + lane]))) + ((a30 * S[1624 + lane] + a31 * S[1672 + lane]) + a32 * S[1720 + lane]),
-        )
-        column_stage(
-            S, lane, 432, 1872,
-            (S[1248 + lane] + ((a26 * S[1872 + lane] + a27 * S[2016 + lane]) + (a28 * S[2064 + lane] + a29 * S[2112 + lane]))) + ((a30 * S[2160 + lane] + a31 * S[2208 + lane]) + a32 * S[2256 + lane]),
-            (S[1256 + lane] + ((a26 * S[1880 + lane] + a27 * S[2024 + lane]) + (a28 * S[2072 + lane] + a29 * S[2120 + lane]))) + ((a30 * S[2168 + lane] + a31 * S[2216 + lane]) + a32 * S[2264 + lane]),
-            (S[1264 + lane] + ((a26 * S[1888 + lane] + a27 * S[2032 + lane]) + (a28 * S[2080 + lane] + a29 * S[2128 + lane]))) + ((a30 * S[2176 + lane] + a31 * S[2224 + lane]) + a32 * S[2272 + lane]),
-            (S[1272 + lane] + ((a26 * S[1896 + lane] + a27 * S[2040 + lane]) + (a28 * S[2088 + lane] + a29 * S[2136 + lane]))) + ((a30 * S[2184 + lane] + a31 * S[2232 + lane]) + a32 * S[2280 + lane]),
-            (S[1280 + lane] + ((a26 * S[1904 + lane] + a27 * S[2048 + lane]) + (a28 * S[2096 + lane] + a29 * S[2144 + lane]))) + ((a30 * S[2192 + lane] + a31 * S[2240 + lane]) + a32 * S[2288 + lane]),
-            (S[1288 + lane] + ((a26 * S[1912 + lane] + a27 * S[2056 + lane]) + (a28 * S[2104 + lane] + a29 * S[2152 + lane]))) + ((a30 * S[2200 + lane] + a31 * S[2248 + lane]) + a32 * S[2296 + lane]),
+            S, lane, 432, 1248,
+            (S[1200 + lane] + ((a26 * S[1248 + lane] + a27 * S[1392 + lane]) + (a28 * S[1440 + lane] + a29 * S[1488 + lane]))) + ((a30 * S[1536 + lane] + a31 * S[1584 + lane]) + a32 * S[1632 + lane]),
+            (S[1208 + lane] + ((a26 * S[1256 + lane] + a27 * S[1400 + lane]) + (a28 * S[1448 + lane] + a29 * S[1496 + lane]))) + ((a30 * S[1544 + lane] + a31 * S[1592 + lane]) + a32 * S[1640 + lane]),
+            (S[1216 + lane] + ((a26 * S[1264 + lane] + a27 * S[1408 + lane]) + (a28 * S[1456 + lane] + a29 * S[1504 + lane]))) + ((a30 * S[1552 + lane] + a31 * S[1600 + lane]) + a32 * S[1648 + lane]),
+            (S[1224 + lane] + ((a26 * S[1272 + lane] + a27 * S[1416 + lane]) + (a28 * S[1464 + lane] + a29 * S[1512 + lane]))) + ((a30 * S[1560 + lane] + a31 * S[1608 + lane]) + a32 * S[1656 + lane]),
+            (S[1232 + lane] + ((a26 * S[1280 + lane] + a27 * S[1424 + lane]) + (a28 * S[1472 + lane] + a29 * S[1520 + lane]))) + ((a30 * S[1568 + lane] + a31 * S[1616 + lane]) + a32 * S[1664 + lane]),
+            (S[1240 + lane] + ((a26 * S[1288 + lane] + a27 * S[1432 + lane]) + (a28 * S[1480 + lane] + a29 * S[1528 + lane]))) + ((a30 * S[1576 + lane] + a31 * S[1624 + lane]) + a32 * S[1672 + lane]),
         )
     # stage 10
     for lane in range(8):
@@ -382,22 +292,13 @@ def crtbp_lanes_step(y, h, S):
             (S[40 + lane] + ((a33 * S[88 + lane] + a34 * S[232 + lane]) + (a35 * S[280 + lane] + a36 * S[328 + lane]))) + ((a37 * S[376 + lane] + a38 * S[424 + lane]) + (a39 * S[472 + lane] + a40 * S[520 + lane])),
         )
         column_stage(
-            S, lane, 480, 1296,
-            (S[1200 + lane] + ((a33 * S[1296 + lane] + a34 * S[1440 + lane]) + (a35 * S[1488 + lane] + a36 * S[1536 + lane]))) + ((a37 * S[1584 + lane] + a38 * S[1632 + lane]) + (a39 * S[1680 + lane] + a40 * S[1728 + lane])),
-            (S[1208 + lane] + ((a33 * S[1304 + lane] + a34 * S[1448 + lane]) + (a35 * S[1496 + lane] + a36 * S[1544 + lane]))) + ((a37 * S[1592 + lane] + a38 * S[1640 + lane]) + (a39 * S[1688 + lane] + a40 * S[1736 + lane])),
-            (S[1216 + lane] + ((a33 * S[1312 + lane] + a34 * S[1456 + lane]) + (a35 * S[1504 + lane] + a36 * S[1552 + lane]))) + ((a37 * S[1600 + lane] + a38 * S[1648 + lane]) + (a39 * S[1696 + lane] + a40 * S[1744 + lane])),
-            (S[1224 + lane] + ((a33 * S[1320 + lane] + a34 * S[1464 + lane]) + (a35 * S[1512 + lane] + a36 * S[1560 + lane]))) + ((a37 * S[1608 + lane] + a38 * S[1656 + lane]) + (a39 * S[1704 + lane] + a40 * S[1752 + lane])),
-            (S[1232 + lane] + ((a33 * S[1328 + lane] + a34 * S[1472 + lane]) + (a35 * S[1520 + lane] + a36 * S[1568 + lane]))) + ((a37 * S[1616 + lane] + a38 * S[1664 + lane]) + (a39 * S[1712 + lane] + a40 * S[1760 + lane])),
-            (S[1240 + lane] + ((a33 * S[1336 + lane] + a34 * S[1480 + lane]) + (a35 * S[1528 + lane] + a36 * S[1576 + lane]))) + ((a37 * S[1624 + lane] + a38 * S[1672 + lane]) + (a39 * S[1720 + lane] + a40 * S[1768 + lane])),
-        )
-        column_stage(
-            S, lane, 480, 1872,
-            (S[1248 + lane] + ((a33 * S[1872 + lane] + a34 * S[2016 + lane]) + (a35 * S[2064 + lane] + a36 * S[2112 + lane]))) + ((a37 * S[2160 + lane] + a38 * S[2208 + lane]) + (a39 * S[2256 + lane] + a40 * S[2304 + lane])),
-            (S[1256 + lane] + ((a33 * S[1880 + lane] + a34 * S[2024 + lane]) + (a35 * S[2072 + lane] + a36 * S[2120 + lane]))) + ((a37 * S[2168 + lane] + a38 * S[2216 + lane]) + (a39 * S[2264 + lane] + a40 * S[2312 + lane])),
-            (S[1264 + lane] + ((a33 * S[1888 + lane] + a34 * S[2032 + lane]) + (a35 * S[2080 + lane] + a36 * S[2128 + lane]))) + ((a37 * S[2176 + lane] + a38 * S[2224 + lane]) + (a39 * S[2272 + lane] + a40 * S[2320 + lane])),
-            (S[1272 + lane] + ((a33 * S[1896 + lane] + a34 * S[2040 + lane]) + (a35 * S[2088 + lane] + a36 * S[2136 + lane]))) + ((a37 * S[2184 + lane] + a38 * S[2232 + lane]) + (a39 * S[2280 + lane] + a40 * S[2328 + lane])),
-            (S[1280 + lane] + ((a33 * S[1904 + lane] + a34 * S[2048 + lane]) + (a35 * S[2096 + lane] + a36 * S[2144 + lane]))) + ((a37 * S[2192 + lane] + a38 * S[2240 + lane]) + (a39 * S[2288 + lane] + a40 * S[2336 + lane])),
-            (S[1288 + lane] + ((a33 * S[1912 + lane] + a34 * S[2056 + lane]) + (a35 * S[2104 + lane] + a36 * S[2152 + lane]))) + ((a37 * S[2200 + lane] + a38 * S[2248 + lane]) + (a39 * S[2296 + lane] + a40 * S[2344 + lane])),
+            S, lane, 480, 1248,
+            (S[1200 + lane] + ((a33 * S[1248 + lane] + a34 * S[1392 + lane]) + (a35 * S[1440 + lane] + a36 * S[1488 + lane]))) + ((a37 * S[1536 + lane] + a38 * S[1584 + lane]) + (a39 * S[1632 + lane] + a40 * S[1680 + lane])),
+            (S[1208 + lane] + ((a33 * S[1256 + lane] + a34 * S[1400 + lane]) + (a35 * S[1448 + lane] + a36 * S[1496 + lane]))) + ((a37 * S[1544 + lane] + a38 * S[1592 + lane]) + (a39 * S[1640 + lane] + a40 * S[1688 + lane])),
+            (S[1216 + lane] + ((a33 * S[1264 + lane] + a34 * S[1408 + lane]) + (a35 * S[1456 + lane] + a36 * S[1504 + lane]))) + ((a37 * S[1552 + lane] + a38 * S[1600 + lane]) + (a39 * S[1648 + lane] + a40 * S[1696 + lane])),
+            (S[1224 + lane] + ((a33 * S[1272 + lane] + a34 * S[1416 + lane]) + (a35 * S[1464 + lane] + a36 * S[1512 + lane]))) + ((a37 * S[1560 + lane] + a38 * S[1608 + lane]) + (a39 * S[1656 + lane] + a40 * S[1704 + lane])),
+            (S[1232 + lane] + ((a33 * S[1280 + lane] + a34 * S[1424 + lane]) + (a35 * S[1472 + lane] + a36 * S[1520 + lane]))) + ((a37 * S[1568 + lane] + a38 * S[1616 + lane]) + (a39 * S[1664 + lane] + a40 * S[1712 + lane])),
+            (S[1240 + lane] + ((a33 * S[1288 + lane] + a34 * S[1432 + lane]) + (a35 * S[1480 + lane] + a36 * S[1528 + lane]))) + ((a37 * S[1576 + lane] + a38 * S[1624 + lane]) + (a39 * S[1672 + lane] + a40 * S[1720 + lane])),
         )
     # stage 11
     for lane in range(8):
@@ -411,49 +312,34 @@ def crtbp_lanes_step(y, h, S):
             ((S[40 + lane] + ((a41 * S[88 + lane] + a42 * S[232 + lane]) + (a43 * S[280 + lane] + a44 * S[328 + lane]))) + ((a45 * S[376 + lane] + a46 * S[424 + lane]) + (a47 * S[472 + lane] + a48 * S[520 + lane]))) + (a49 * S[568 + lane]),
         )
         column_stage(
-            S, lane, 528, 1296,
-            ((S[1200 + lane] + ((a41 * S[1296 + lane] + a42 * S[1440 + lane]) + (a43 * S[1488 + lane] + a44 * S[1536 + lane]))) + ((a45 * S[1584 + lane] + a46 * S[1632 + lane]) + (a47 * S[1680 + lane] + a48 * S[1728 + lane]))) + (a49 * S[1776 + lane]),
-            ((S[1208 + lane] + ((a41 * S[1304 + lane] + a42 * S[1448 + lane]) + (a43 * S[1496 + lane] + a44 * S[1544 + lane]))) + ((a45 * S[1592 + lane] + a46 * S[1640 + lane]) + (a47 * S[1688 + lane] + a48 * S[1736 + lane]))) + (a49 * S[1784 + lane]),
-            ((S[1216 + lane] + ((a41 * S[1312 + lane] + a42 * S[1456 + lane]) + (a43 * S[1504 + lane] + a44 * S[1552 + lane]))) + ((a45 * S[1600 + lane] + a46 * S[1648 + lane]) + (a47 * S[1696 + lane] + a48 * S[1744 + lane]))) + (a49 * S[1792 + lane]),
-            ((S[1224 + lane] + ((a41 * S[1320 + lane] + a42 * S[1464 + lane]) + (a43 * S[1512 + lane] + a44 * S[1560 + lane]))) + ((a45 * S[1608 + lane] + a46 * S[1656 + lane]) + (a47 * S[1704 + lane] + a48 * S[1752 + lane]))) + (a49 * S[1800 + lane]),
-            ((S[1232 + lane] + ((a41 * S[1328 + lane] + a42 * S[1472 + lane]) + (a43 * S[1520 + lane] + a44 * S[1568 + lane]))) + ((a45 * S[1616 + lane] + a46 * S[1664 + lane]) + (a47 * S[1712 + lane] + a48 * S[1760 + lane]))) + (a49 * S[1808 + lane]),
-            ((S[1240 + lane] + ((a41 * S[1336 + lane] + a42 * S[1480 + lane]) + (a43 * S[1528 + lane] + a44 * S[1576 + lane]))) + ((a45 * S[1624 + lane] + a46 * S[1672 + lane]) + (a47 * S[1720 + lane] + a48 * S[1768 + lane]))) + (a49 * S[1816 + lane]),
-        )
-        column_stage(
-            S, lane, 528, 1872,
-            ((S[1248 + lane] + ((a41 * S[1872 + lane] + a42 * S[2016 + lane]) + (a43 * S[2064 + lane] + a44 * S[2112 + lane]))) + ((a45 * S[2160 + lane] + a46 * S[2208 + lane]) + (a47 * S[2256 + lane] + a48 * S[2304 + lane]))) + (a49 * S[2352 + lane]),
-            ((S[1256 + lane] + ((a41 * S[1880 + lane] + a42 * S[2024 + lane]) + (a43 * S[2072 + lane] + a44 * S[2120 + lane]))) + ((a45 * S[2168 + lane] + a46 * S[2216 + lane]) + (a47 * S[2264 + lane] + a48 * S[2312 + lane]))) + (a49 * S[2360 + lane]),
-            ((S[1264 + lane] + ((a41 * S[1888 + lane] + a42 * S[2032 + lane]) + (a43 * S[2080 + lane] + a44 * S[2128 + lane]))) + ((a45 * S[2176 + lane] + a46 * S[2224 + lane]) + (a47 * S[2272 + lane] + a48 * S[2320 + lane]))) + (a49 * S[2368 + lane]),
-            ((S[1272 + lane] + ((a41 * S[1896 + lane] + a42 * S[2040 + lane]) + (a43 * S[2088 + lane] + a44 * S[2136 + lane]))) + ((a45 * S[2184 + lane] + a46 * S[2232 + lane]) + (a47 * S[2280 + lane] + a48 * S[2328 + lane]))) + (a49 * S[2376 + lane]),
-            ((S[1280 + lane] + ((a41 * S[1904 + lane] + a42 * S[2048 + lane]) + (a43 * S[2096 + lane] + a44 * S[2144 + lane]))) + ((a45 * S[2192 + lane] + a46 * S[2240 + lane]) + (a47 * S[2288 + lane] + a48 * S[2336 + lane]))) + (a49 * S[2384 + lane]),
-            ((S[1288 + lane] + ((a41 * S[1912 + lane] + a42 * S[2056 + lane]) + (a43 * S[2104 + lane] + a44 * S[2152 + lane]))) + ((a45 * S[2200 + lane] + a46 * S[2248 + lane]) + (a47 * S[2296 + lane] + a48 * S[2344 + lane]))) + (a49 * S[2392 + lane]),
+            S, lane, 528, 1248,
+            ((S[1200 + lane] + ((a41 * S[1248 + lane] + a42 * S[1392 + lane]) + (a43 * S[1440 + lane] + a44 * S[1488 + lane]))) + ((a45 * S[1536 + lane] + a46 * S[1584 + lane]) + (a47 * S[1632 + lane] + a48 * S[1680 + lane]))) + (a49 * S[1728 + lane]),
+            ((S[1208 + lane] + ((a41 * S[1256 + lane] + a42 * S[1400 + lane]) + (a43 * S[1448 + lane] + a44 * S[1496 + lane]))) + ((a45 * S[1544 + lane] + a46 * S[1592 + lane]) + (a47 * S[1640 + lane] + a48 * S[1688 + lane]))) + (a49 * S[1736 + lane]),
+            ((S[1216 + lane] + ((a41 * S[1264 + lane] + a42 * S[1408 + lane]) + (a43 * S[1456 + lane] + a44 * S[1504 + lane]))) + ((a45 * S[1552 + lane] + a46 * S[1600 + lane]) + (a47 * S[1648 + lane] + a48 * S[1696 + lane]))) + (a49 * S[1744 + lane]),
+            ((S[1224 + lane] + ((a41 * S[1272 + lane] + a42 * S[1416 + lane]) + (a43 * S[1464 + lane] + a44 * S[1512 + lane]))) + ((a45 * S[1560 + lane] + a46 * S[1608 + lane]) + (a47 * S[1656 + lane] + a48 * S[1704 + lane]))) + (a49 * S[1752 + lane]),
+            ((S[1232 + lane] + ((a41 * S[1280 + lane] + a42 * S[1424 + lane]) + (a43 * S[1472 + lane] + a44 * S[1520 + lane]))) + ((a45 * S[1568 + lane] + a46 * S[1616 + lane]) + (a47 * S[1664 + lane] + a48 * S[1712 + lane]))) + (a49 * S[1760 + lane]),
+            ((S[1240 + lane] + ((a41 * S[1288 + lane] + a42 * S[1432 + lane]) + (a43 * S[1480 + lane] + a44 * S[1528 + lane]))) + ((a45 * S[1576 + lane] + a46 * S[1624 + lane]) + (a47 * S[1672 + lane] + a48 * S[1720 + lane]))) + (a49 * S[1768 + lane]),
         )
     for lane in range(8):
-        S[1200 + lane] = (S[1200 + lane] + ((a50 * S[1296 + lane] + a51 * S[1536 + lane]) + (a52 * S[1584 + lane] + a53 * S[1632 + lane]))) + ((a54 * S[1680 + lane] + a55 * S[1728 + lane]) + (a56 * S[1776 + lane] + a57 * S[1824 + lane]))
-        S[1208 + lane] = (S[1208 + lane] + ((a50 * S[1304 + lane] + a51 * S[1544 + lane]) + (a52 * S[1592 + lane] + a53 * S[1640 + lane]))) + ((a54 * S[1688 + lane] + a55 * S[1736 + lane]) + (a56 * S[1784 + lane] + a57 * S[1832 + lane]))
-        S[1216 + lane] = (S[1216 + lane] + ((a50 * S[1312 + lane] + a51 * S[1552 + lane]) + (a52 * S[1600 + lane] + a53 * S[1648 + lane]))) + ((a54 * S[1696 + lane] + a55 * S[1744 + lane]) + (a56 * S[1792 + lane] + a57 * S[1840 + lane]))
-        S[1224 + lane] = (S[1224 + lane] + ((a50 * S[1320 + lane] + a51 * S[1560 + lane]) + (a52 * S[1608 + lane] + a53 * S[1656 + lane]))) + ((a54 * S[1704 + lane] + a55 * S[1752 + lane]) + (a56 * S[1800 + lane] + a57 * S[1848 + lane]))
-        S[1232 + lane] = (S[1232 + lane] + ((a50 * S[1328 + lane] + a51 * S[1568 + lane]) + (a52 * S[1616 + lane] + a53 * S[1664 + lane]))) + ((a54 * S[1712 + lane] + a55 * S[1760 + lane]) + (a56 * S[1808 + lane] + a57 * S[1856 + lane]))
-        S[1240 + lane] = (S[1240 + lane] + ((a50 * S[1336 + lane] + a51 * S[1576 + lane]) + (a52 * S[1624 + lane] + a53 * S[1672 + lane]))) + ((a54 * S[1720 + lane] + a55 * S[1768 + lane]) + (a56 * S[1816 + lane] + a57 * S[1864 + lane]))
-        S[1248 + lane] = (S[1248 + lane] + ((a50 * S[1872 + lane] + a51 * S[2112 + lane]) + (a52 * S[2160 + lane] + a53 * S[2208 + lane]))) + ((a54 * S[2256 + lane] + a55 * S[2304 + lane]) + (a56 * S[2352 + lane] + a57 * S[2400 + lane]))
-        S[1256 + lane] = (S[1256 + lane] + ((a50 * S[1880 + lane] + a51 * S[2120 + lane]) + (a52 * S[2168 + lane] + a53 * S[2216 + lane]))) + ((a54 * S[2264 + lane] + a55 * S[2312 + lane]) + (a56 * S[2360 + lane] + a57 * S[2408 + lane]))
-        S[1264 + lane] = (S[1264 + lane] + ((a50 * S[1888 + lane] + a51 * S[2128 + lane]) + (a52 * S[2176 + lane] + a53 * S[2224 + lane]))) + ((a54 * S[2272 + lane] + a55 * S[2320 + lane]) + (a56 * S[2368 + lane] + a57 * S[2416 + lane]))
-        S[1272 + lane] = (S[1272 + lane] + ((a50 * S[1896 + lane] + a51 * S[2136 + lane]) + (a52 * S[2184 + lane] + a53 * S[2232 + lane]))) + ((a54 * S[2280 + lane] + a55 * S[2328 + lane]) + (a56 * S[2376 + lane] + a57 * S[2424 + lane]))
-        S[1280 + lane] = (S[1280 + lane] + ((a50 * S[1904 + lane] + a51 * S[2144 + lane]) + (a52 * S[2192 + lane] + a53 * S[2240 + lane]))) + ((a54 * S[2288 + lane] + a55 * S[2336 + lane]) + (a56 * S[2384 + lane] + a57 * S[2432 + lane]))
-        S[1288 + lane] = (S[1288 + lane] + ((a50 * S[1912 + lane] + a51 * S[2152 + lane]) + (a52 * S[2200 + lane] + a53 * S[2248 + lane]))) + ((a54 * S[2296 + lane] + a55 * S[2344 + lane]) + (a56 * S[2392 + lane] + a57 * S[2440 + lane]))
-    for m in range(2):
+        S[1200 + lane] = (S[1200 + lane] + ((a50 * S[1248 + lane] + a51 * S[1488 + lane]) + (a52 * S[1536 + lane] + a53 * S[1584 + lane]))) + ((a54 * S[1632 + lane] + a55 * S[1680 + lane]) + (a56 * S[1728 + lane] + a57 * S[1776 + lane]))
+        S[1208 + lane] = (S[1208 + lane] + ((a50 * S[1256 + lane] + a51 * S[1496 + lane]) + (a52 * S[1544 + lane] + a53 * S[1592 + lane]))) + ((a54 * S[1640 + lane] + a55 * S[1688 + lane]) + (a56 * S[1736 + lane] + a57 * S[1784 + lane]))
+        S[1216 + lane] = (S[1216 + lane] + ((a50 * S[1264 + lane] + a51 * S[1504 + lane]) + (a52 * S[1552 + lane] + a53 * S[1600 + lane]))) + ((a54 * S[1648 + lane] + a55 * S[1696 + lane]) + (a56 * S[1744 + lane] + a57 * S[1792 + lane]))
+        S[1224 + lane] = (S[1224 + lane] + ((a50 * S[1272 + lane] + a51 * S[1512 + lane]) + (a52 * S[1560 + lane] + a53 * S[1608 + lane]))) + ((a54 * S[1656 + lane] + a55 * S[1704 + lane]) + (a56 * S[1752 + lane] + a57 * S[1800 + lane]))
+        S[1232 + lane] = (S[1232 + lane] + ((a50 * S[1280 + lane] + a51 * S[1520 + lane]) + (a52 * S[1568 + lane] + a53 * S[1616 + lane]))) + ((a54 * S[1664 + lane] + a55 * S[1712 + lane]) + (a56 * S[1760 + lane] + a57 * S[1808 + lane]))
+        S[1240 + lane] = (S[1240 + lane] + ((a50 * S[1288 + lane] + a51 * S[1528 + lane]) + (a52 * S[1576 + lane] + a53 * S[1624 + lane]))) + ((a54 * S[1672 + lane] + a55 * S[1720 + lane]) + (a56 * S[1768 + lane] + a57 * S[1816 + lane]))
+    for m in range(1):
         for i in range(6):
             for lane in range(8):
                 y[(6 + 6 * i + 0 + m) * 8 + lane] = S[1200 + m * 48 + i * 8 + lane]
-    for j0 in range(2, 6, 2):  # columns j0 .. j0 + 1: 6 + 6 i + j
-        for m in range(2):
+    for j0 in range(1, 6, 1):  # columns j0 .. j0 + 0: 6 + 6 i + j
+        for m in range(1):
             for i in range(6):
                 for lane in range(8):
                     S[1200 + m * 48 + i * 8 + lane] = y[(6 + 6 * i + j0 + m) * 8 + lane]
         # stage 0
         for lane in range(8):
             column_stage(
-                S, lane, 0, 1296,
+                S, lane, 0, 1248,
                 S[1200 + lane],
                 S[1208 + lane],
                 S[1216 + lane],
@@ -461,249 +347,135 @@ def crtbp_lanes_step(y, h, S):
                 S[1232 + lane],
                 S[1240 + lane],
             )
-            column_stage(
-                S, lane, 0, 1872,
-                S[1248 + lane],
-                S[1256 + lane],
-                S[1264 + lane],
-                S[1272 + lane],
-                S[1280 + lane],
-                S[1288 + lane],
-            )
         # stage 1
         for lane in range(8):
             column_stage(
-                S, lane, 48, 1296,
-                S[1200 + lane] + (a0 * S[1296 + lane]),
-                S[1208 + lane] + (a0 * S[1304 + lane]),
-                S[1216 + lane] + (a0 * S[1312 + lane]),
-                S[1224 + lane] + (a0 * S[1320 + lane]),
-                S[1232 + lane] + (a0 * S[1328 + lane]),
-                S[1240 + lane] + (a0 * S[1336 + lane]),
-            )
-            column_stage(
-                S, lane, 48, 1872,
-                S[1248 + lane] + (a0 * S[1872 + lane]),
-                S[1256 + lane] + (a0 * S[1880 + lane]),
-                S[1264 + lane] + (a0 * S[1888 + lane]),
-                S[1272 + lane] + (a0 * S[1896 + lane]),
-                S[1280 + lane] + (a0 * S[1904 + lane]),
-                S[1288 + lane] + (a0 * S[1912 + lane]),
+                S, lane, 48, 1248,
+                S[1200 + lane] + (a0 * S[1248 + lane]),
+                S[1208 + lane] + (a0 * S[1256 + lane]),
+                S[1216 + lane] + (a0 * S[1264 + lane]),
+                S[1224 + lane] + (a0 * S[1272 + lane]),
+                S[1232 + lane] + (a0 * S[1280 + lane]),
+                S[1240 + lane] + (a0 * S[1288 + lane]),
             )
         # stage 2
         for lane in range(8):
             column_stage(
-                S, lane, 96, 1296,
-                S[1200 + lane] + (a1 * S[1296 + lane] + a2 * S[1344 + lane]),
-                S[1208 + lane] + (a1 * S[1304 + lane] + a2 * S[1352 + lane]),
-                S[1216 + lane] + (a1 * S[1312 + lane] + a2 * S[1360 + lane]),
-                S[1224 + lane] + (a1 * S[1320 + lane] + a2 * S[1368 + lane]),
-                S[1232 + lane] + (a1 * S[1328 + lane] + a2 * S[1376 + lane]),
-                S[1240 + lane] + (a1 * S[1336 + lane] + a2 * S[1384 + lane]),
-            )
-            column_stage(
-                S, lane, 96, 1872,
-                S[1248 + lane] + (a1 * S[1872 + lane] + a2 * S[1920 + lane]),
-                S[1256 + lane] + (a1 * S[1880 + lane] + a2 * S[1928 + lane]),
-                S[1264 + lane] + (a1 * S[1888 + lane] + a2 * S[1936 + lane]),
-                S[1272 + lane] + (a1 * S[1896 + lane] + a2 * S[1944 + lane]),
-                S[1280 + lane] + (a1 * S[1904 + lane] + a2 * S[1952 + lane]),
-                S[1288 + lane] + (a1 * S[1912 + lane] + a2 * S[1960 + lane]),
+                S, lane, 96, 1248,
+                S[1200 + lane] + (a1 * S[1248 + lane] + a2 * S[1296 + lane]),
+                S[1208 + lane] + (a1 * S[1256 + lane] + a2 * S[1304 + lane]),
+                S[1216 + lane] + (a1 * S[1264 + lane] + a2 * S[1312 + lane]),
+                S[1224 + lane] + (a1 * S[1272 + lane] + a2 * S[1320 + lane]),
+                S[1232 + lane] + (a1 * S[1280 + lane] + a2 * S[1328 + lane]),
+                S[1240 + lane] + (a1 * S[1288 + lane] + a2 * S[1336 + lane]),
             )
         # stage 3
         for lane in range(8):
             column_stage(
-                S, lane, 144, 1296,
-                S[1200 + lane] + (a3 * S[1296 + lane] + a4 * S[1392 + lane]),
-                S[1208 + lane] + (a3 * S[1304 + lane] + a4 * S[1400 + lane]),
-                S[1216 + lane] + (a3 * S[1312 + lane] + a4 * S[1408 + lane]),
-                S[1224 + lane] + (a3 * S[1320 + lane] + a4 * S[1416 + lane]),
-                S[1232 + lane] + (a3 * S[1328 + lane] + a4 * S[1424 + lane]),
-                S[1240 + lane] + (a3 * S[1336 + lane] + a4 * S[1432 + lane]),
-            )
-            column_stage(
-                S, lane, 144, 1872,
-                S[1248 + lane] + (a3 * S[1872 + lane] + a4 * S[1968 + lane]),
-                S[1256 + lane] + (a3 * S[1880 + lane] + a4 * S[1976 + lane]),
-                S[1264 + lane] + (a3 * S[1888 + lane] + a4 * S[1984 + lane]),
-                S[1272 + lane] + (a3 * S[1896 + lane] + a4 * S[1992 + lane]),
-                S[1280 + lane] + (a3 * S[1904 + lane] + a4 * S[2000 + lane]),
-                S[1288 + lane] + (a3 * S[1912 + lane] + a4 * S[2008 + lane]),
+                S, lane, 144, 1248,
+                S[1200 + lane] + (a3 * S[1248 + lane] + a4 * S[1344 + lane]),
+                S[1208 + lane] + (a3 * S[1256 + lane] + a4 * S[1352 + lane]),
+                S[1216 + lane] + (a3 * S[1264 + lane] + a4 * S[1360 + lane]),
+                S[1224 + lane] + (a3 * S[1272 + lane] + a4 * S[1368 + lane]),
+                S[1232 + lane] + (a3 * S[1280 + lane] + a4 * S[1376 + lane]),
+                S[1240 + lane] + (a3 * S[1288 + lane] + a4 * S[1384 + lane]),
             )
         # stage 4
         for lane in range(8):
             column_stage(
-                S, lane, 192, 1296,
-                S[1200 + lane] + ((a5 * S[1296 + lane] + a6 * S[1392 + lane]) + a7 * S[1440 + lane]),
-                S[1208 + lane] + ((a5 * S[1304 + lane] + a6 * S[1400 + lane]) + a7 * S[1448 + lane]),
-                S[1216 + lane] + ((a5 * S[1312 + lane] + a6 * S[1408 + lane]) + a7 * S[1456 + lane]),
-                S[1224 + lane] + ((a5 * S[1320 + lane] + a6 * S[1416 + lane]) + a7 * S[1464 + lane]),
-                S[1232 + lane] + ((a5 * S[1328 + lane] + a6 * S[1424 + lane]) + a7 * S[1472 + lane]),
-                S[1240 + lane] + ((a5 * S[1336 + lane] + a6 * S[1432 + lane]) + a7 * S[1480 + lane]),
-            )
-            column_stage(
-                S, lane, 192, 1872,
-                S[1248 + lane] + ((a5 * S[1872 + lane] + a6 * S[1968 + lane]) + a7 * S[2016 + lane]),
-                S[1256 + lane] + ((a5 * S[1880 + lane] + a6 * S[1976 + lane]) + a7 * S[2024 + lane]),
-                S[1264 + lane] + ((a5 * S[1888 + lane] + a6 * S[1984 + lane]) + a7 * S[2032 + lane]),
-                S[1272 + lane] + ((a5 * S[1896 + lane] + a6 * S[1992 + lane]) + a7 * S[2040 + lane]),
-                S[1280 + lane] + ((a5 * S[1904 + lane] + a6 * S[2000 + lane]) + a7 * S[2048 + lane]),
-                S[1288 + lane] + ((a5 * S[1912 + lane] + a6 * S[2008 + lane]) + a7 * S[2056 + lane]),
+                S, lane, 192, 1248,
+                S[1200 + lane] + ((a5 * S[1248 + lane] + a6 * S[1344 + lane]) + a7 * S[1392 + lane]),
+                S[1208 + lane] + ((a5 * S[1256 + lane] + a6 * S[1352 + lane]) + a7 * S[1400 + lane]),
+                S[1216 + lane] + ((a5 * S[1264 + lane] + a6 * S[1360 + lane]) + a7 * S[1408 + lane]),
+                S[1224 + lane] + ((a5 * S[1272 + lane] + a6 * S[1368 + lane]) + a7 * S[1416 + lane]),
+                S[1232 + lane] + ((a5 * S[1280 + lane] + a6 * S[1376 + lane]) + a7 * S[1424 + lane]),
+                S[1240 + lane] + ((a5 * S[1288 + lane] + a6 * S[1384 + lane]) + a7 * S[1432 + lane]),
             )
         # stage 5
         for lane in range(8):
             column_stage(
-                S, lane, 240, 1296,
-                S[1200 + lane] + ((a8 * S[1296 + lane] + a9 * S[1440 + lane]) + a10 * S[1488 + lane]),
-                S[1208 + lane] + ((a8 * S[1304 + lane] + a9 * S[1448 + lane]) + a10 * S[1496 + lane]),
-                S[1216 + lane] + ((a8 * S[1312 + lane] + a9 * S[1456 + lane]) + a10 * S[1504 + lane]),
-                S[1224 + lane] + ((a8 * S[1320 + lane] + a9 * S[1464 + lane]) + a10 * S[1512 + lane]),
-                S[1232 + lane] + ((a8 * S[1328 + lane] + a9 * S[1472 + lane]) + a10 * S[1520 + lane]),
-                S[1240 + lane] + ((a8 * S[1336 + lane] + a9 * S[1480 + lane]) + a10 * S[1528 + lane]),
-            )
-            column_stage(
-                S, lane, 240, 1872,
-                S[1248 + lane] + ((a8 * S[1872 + lane] + a9 * S[2016 + lane]) + a10 * S[2064 + lane]),
-                S[1256 + lane] + ((a8 * S[1880 + lane] + a9 * S[2024 + lane]) + a10 * S[2072 + lane]),
-                S[1264 + lane] + ((a8 * S[1888 + lane] + a9 * S[2032 + lane]) + a10 * S[2080 + lane]),
-                S[1272 + lane] + ((a8 * S[1896 + lane] + a9 * S[2040 + lane]) + a10 * S[2088 + lane]),
-                S[1280 + lane] + ((a8 * S[1904 + lane] + a9 * S[2048 + lane]) + a10 * S[2096 + lane]),
-                S[1288 + lane] + ((a8 * S[1912 + lane] + a9 * S[2056 + lane]) + a10 * S[2104 + lane]),
+                S, lane, 240, 1248,
+                S[1200 + lane] + ((a8 * S[1248 + lane] + a9 * S[1392 + lane]) + a10 * S[1440 + lane]),
+                S[1208 + lane] + ((a8 * S[1256 + lane] + a9 * S[1400 + lane]) + a10 * S[1448 + lane]),
+                S[1216 + lane] + ((a8 * S[1264 + lane] + a9 * S[1408 + lane]) + a10 * S[1456 + lane]),
+                S[1224 + lane] + ((a8 * S[1272 + lane] + a9 * S[1416 + lane]) + a10 * S[1464 + lane]),
+                S[1232 + lane] + ((a8 * S[1280 + lane] + a9 * S[1424 + lane]) + a10 * S[1472 + lane]),
+                S[1240 + lane] + ((a8 * S[1288 + lane] + a9 * S[1432 + lane]) + a10 * S[1480 + lane]),
             )
         # stage 6
         for lane in range(8):
             column_stage(
-                S, lane, 288, 1296,
-                S[1200 + lane] + ((a11 * S[1296 + lane] + a12 * S[1440 + lane]) + (a13 * S[1488 + lane] + a14 * S[1536 + lane])),
-                S[1208 + lane] + ((a11 * S[1304 + lane] + a12 * S[1448 + lane]) + (a13 * S[1496 + lane] + a14 * S[1544 + lane])),
-                S[1216 + lane] + ((a11 * S[1312 + lane] + a12 * S[1456 + lane]) + (a13 * S[1504 + lane] + a14 * S[1552 + lane])),
-                S[1224 + lane] + ((a11 * S[1320 + lane] + a12 * S[1464 + lane]) + (a13 * S[1512 + lane] + a14 * S[1560 + lane])),
-                S[1232 + lane] + ((a11 * S[1328 + lane] + a12 * S[1472 + lane]) + (a13 * S[1520 + lane] + a14 * S[1568 + lane])),
-                S[1240 + lane] + ((a11 * S[1336 + lane] + a12 * S[1480 + lane]) + (a13 * S[1528 + lane] + a14 * S[1576 + lane])),
-            )
-            column_stage(
-                S, lane, 288, 1872,
-                S[1248 + lane] + ((a11 * S[1872 + lane] + a12 * S[2016 + lane]) + (a13 * S[2064 + lane] + a14 * S[2112 + lane])),
-                S[1256 + lane] + ((a11 * S[1880 + lane] + a12 * S[2024 + lane]) + (a13 * S[2072 + lane] + a14 * S[2120 + lane])),
-                S[1264 + lane] + ((a11 * S[1888 + lane] + a12 * S[2032 + lane]) + (a13 * S[2080 + lane] + a14 * S[2128 + lane])),
-                S[1272 + lane] + ((a11 * S[1896 + lane] + a12 * S[2040 + lane]) + (a13 * S[2088 + lane] + a14 * S[2136 + lane])),
-                S[1280 + lane] + ((a11 * S[1904 + lane] + a12 * S[2048 + lane]) + (a13 * S[2096 + lane] + a14 * S[2144 + lane])),
-                S[1288 + lane] + ((a11 * S[1912 + lane] + a12 * S[2056 + lane]) + (a13 * S[2104 + lane] + a14 * S[2152 + lane])),
+                S, lane, 288, 1248,
+                S[1200 + lane] + ((a11 * S[1248 + lane] + a12 * S[1392 + lane]) + (a13 * S[1440 + lane] + a14 * S[1488 + lane])),
+                S[1208 + lane] + ((a11 * S[1256 + lane] + a12 * S[1400 + lane]) + (a13 * S[1448 + lane] + a14 * S[1496 + lane])),
+                S[1216 + lane] + ((a11 * S[1264 + lane] + a12 * S[1408 + lane]) + (a13 * S[1456 + lane] + a14 * S[1504 + lane])),
+                S[1224 + lane] + ((a11 * S[1272 + lane] + a12 * S[1416 + lane]) + (a13 * S[1464 + lane] + a14 * S[1512 + lane])),
+                S[1232 + lane] + ((a11 * S[1280 + lane] + a12 * S[1424 + lane]) + (a13 * S[1472 + lane] + a14 * S[1520 + lane])),
+                S[1240 + lane] + ((a11 * S[1288 + lane] + a12 * S[1432 + lane]) + (a13 * S[1480 + lane] + a14 * S[1528 + lane])),
             )
         # stage 7
         for lane in range(8):
             column_stage(
-                S, lane, 336, 1296,
-                (S[1200 + lane] + ((a15 * S[1296 + lane] + a16 * S[1440 + lane]) + (a17 * S[1488 + lane] + a18 * S[1536 + lane]))) + (a19 * S[1584 + lane]),
-                (S[1208 + lane] + ((a15 * S[1304 + lane] + a16 * S[1448 + lane]) + (a17 * S[1496 + lane] + a18 * S[1544 + lane]))) + (a19 * S[1592 + lane]),
-                (S[1216 + lane] + ((a15 * S[1312 + lane] + a16 * S[1456 + lane]) + (a17 * S[1504 + lane] + a18 * S[1552 + lane]))) + (a19 * S[1600 + lane]),
-                (S[1224 + lane] + ((a15 * S[1320 + lane] + a16 * S[1464 + lane]) + (a17 * S[1512 + lane] + a18 * S[1560 + lane]))) + (a19 * S[1608 + lane]),
-                (S[1232 + lane] + ((a15 * S[1328 + lane] + a16 * S[1472 + lane]) + (a17 * S[1520 + lane] + a18 * S[1568 + lane]))) + (a19 * S[1616 + lane]),
-                (S[1240 + lane] + ((a15 * S[1336 + lane] + a16 * S[1480 + lane]) + (a17 * S[1528 + lane] + a18 * S[1576 + lane]))) + (a19 * S[1624 + lane]),
-            )
-            column_stage(
-                S, lane, 336, 1872,
-                (S[1248 + lane] + ((a15 * S[1872 + lane] + a16 * S[2016 + lane]) + (a17 * S[2064 + lane] + a18 * S[2112 + lane]))) + (a19 * S[2160 + lane]),
-                (S[1256 + lane] + ((a15 * S[1880 + lane] + a16 * S[2024 + lane]) + (a17 * S[2072 + lane] + a18 * S[2120 + lane]))) + (a19 * S[2168 + lane]),
-                (S[1264 + lane] + ((a15 * S[1888 + lane] + a16 * S[2032 + lane]) + (a17 * S[2080 + lane] + a18 * S[2128 + lane]))) + (a19 * S[2176 + lane]),
-                (S[1272 + lane] + ((a15 * S[1896 + lane] + a16 * S[2040 + lane]) + (a17 * S[2088 + lane] + a18 * S[2136 + lane]))) + (a19 * S[2184 + lane]),
-                (S[1280 + lane] + ((a15 * S[1904 + lane] + a16 * S[2048 + lane]) + (a17 * S[2096 + lane] + a18 * S[2144 + lane]))) + (a19 * S[2192 + lane]),
-                (S[1288 + lane] + ((a15 * S[1912 + lane] + a16 * S[2056 + lane]) + (a17 * S[2104 + lane] + a18 * S[2152 + lane]))) + (a19 * S[2200 + lane]),
+                S, lane, 336, 1248,
+                (S[1200 + lane] + ((a15 * S[1248 + lane] + a16 * S[1392 + lane]) + (a17 * S[1440 + lane] + a18 * S[1488 + lane]))) + (a19 * S[1536 + lane]),
+                (S[1208 + lane] + ((a15 * S[1256 + lane] + a16 * S[1400 + lane]) + (a17 * S[1448 + lane] + a18 * S[1496 + lane]))) + (a19 * S[1544 + lane]),
+                (S[1216 + lane] + ((a15 * S[1264 + lane] + a16 * S[1408 + lane]) + (a17 * S[1456 + lane] + a18 * S[1504 + lane]))) + (a19 * S[1552 + lane]),
+                (S[1224 + lane] + ((a15 * S[1272 + lane] + a16 * S[1416 + lane]) + (a17 * S[1464 + lane] + a18 * S[1512 + lane]))) + (a19 * S[1560 + lane]),
+                (S[1232 + lane] + ((a15 * S[1280 + lane] + a16 * S[1424 + lane]) + (a17 * S[1472 + lane] + a18 * S[1520 + lane]))) + (a19 * S[1568 + lane]),
+                (S[1240 + lane] + ((a15 * S[1288 + lane] + a16 * S[1432 + lane]) + (a17 * S[1480 + lane] + a18 * S[1528 + lane]))) + (a19 * S[1576 + lane]),
             )
         # stage 8
         for lane in range(8):
             column_stage(
-                S, lane, 384, 1296,
-                (S[1200 + lane] + ((a20 * S[1296 + lane] + a21 * S[1440 + lane]) + (a22 * S[1488 + lane] + a23 * S[1536 + lane]))) + (a24 * S[1584 + lane] + a25 * S[1632 + lane]),
-                (S[1208 + lane] + ((a20 * S[1304 + lane] + a21 * S[1448 + lane]) + (a22 * S[1496 + lane] + a23 * S[1544 + lane]))) + (a24 * S[1592 + lane] + a25 * S[1640 + lane]),
-                (S[1216 + lane] + ((a20 * S[1312 + lane] + a21 * S[1456 + lane]) + (a22 * S[1504 + lane] + a23 * S[1552 + lane]))) + (a24 * S[1600 + lane] + a25 * S[1648 + lane]),
-                (S[1224 + lane] + ((a20 * S[1320 + lane] + a21 * S[1464 + lane]) + (a22 * S[1512 + lane] + a23 * S[1560 + lane]))) + (a24 * S[1608 + lane] + a25 * S[1656 + lane]),
-                (S[1232 + lane] + ((a20 * S[1328 + lane] + a21 * S[1472 + lane]) + (a22 * S[1520 + lane] + a23 * S[1568 + lane]))) + (a24 * S[1616 + lane] + a25 * S[1664 + lane]),
-                (S[1240 + lane] + ((a20 * S[1336 + lane] + a21 * S[1480 + lane]) + (a22 * S[1528 + lane] + a23 * S[1576 + lane]))) + (a24 * S[1624 + lane] + a25 * S[1672 + lane]),
-            )
-            column_stage(
-                S, lane, 384, 1872,
-                (S[1248 + lane] + ((a20 * S[1872 + lane] + a21 * S[2016 + lane]) + (a22 * S[2064 + lane] + a23 * S[2112 + lane]))) + (a24 * S[2160 + lane] + a25 * S[2208 + lane]),
-                (S[1256 + lane] + ((a20 * S[1880 + lane] + a21 * S[2024 + lane]) + (a22 * S[2072 + lane] + a23 * S[2120 + lane]))) + (a24 * S[2168 + lane] + a25 * S[2216 + lane]),
-                (S[1264 + lane] + ((a20 * S[1888 + lane] + a21 * S[2032 + lane]) + (a22 * S[2080 + lane] + a23 * S[2128 + lane]))) + (a24 * S[2176 + lane] + a25 * S[2224 + lane]),
-                (S[1272 + lane] + ((a20 * S[1896 + lane] + a21 * S[2040 + lane]) + (a22 * S[2088 + lane] + a23 * S[2136 + lane]))) + (a24 * S[2184 + lane] + a25 * S[2232 + lane]),
-                (S[1280 + lane] + ((a20 * S[1904 + lane] + a21 * S[2048 + lane]) + (a22 * S[2096 + lane] + a23 * S[2144 + lane]))) + (a24 * S[2192 + lane] + a25 * S[2240 + lane]),
-                (S[1288 + lane] + ((a20 * S[1912 + lane] + a21 * S[2056 + lane]) + (a22 * S[2104 + lane] + a23 * S[2152 + lane]))) + (a24 * S[2200 + lane] + a25 * S[2248 + lane]),
+                S, lane, 384, 1248,
+                (S[1200 + lane] + ((a20 * S[1248 + lane] + a21 * S[1392 + lane]) + (a22 * S[1440 + lane] + a23 * S[1488 + lane]))) + (a24 * S[1536 + lane] + a25 * S[1584 + lane]),
+                (S[1208 + lane] + ((a20 * S[1256 + lane] + a21 * S[1400 + lane]) + (a22 * S[1448 + lane] + a23 * S[1496 + lane]))) + (a24 * S[1544 + lane] + a25 * S[1592 + lane]),
+                (S[1216 + lane] + ((a20 * S[1264 + lane] + a21 * S[1408 + lane]) + (a22 * S[1456 + lane] + a23 * S[1504 + lane]))) + (a24 * S[1552 + lane] + a25 * S[1600 + lane]),
+                (S[1224 + lane] + ((a20 * S[1272 + lane] + a21 * S[1416 + lane]) + (a22 * S[1464 + lane] + a23 * S[1512 + lane]))) + (a24 * S[1560 + lane] + a25 * S[1608 + lane]),
+                (S[1232 + lane] + ((a20 * S[1280 + lane] + a21 * S[1424 + lane]) + (a22 * S[1472 + lane] + a23 * S[1520 + lane]))) + (a24 * S[1568 + lane] + a25 * S[1616 + lane]),
+                (S[1240 + lane] + ((a20 * S[1288 + lane] + a21 * S[1432 + lane]) + (a22 * S[1480 + lane] + a23 * S[1528 + lane]))) + (a24 * S[1576 + lane] + a25 * S[1624 + lane]),
             )
         # stage 9
         for lane in range(8):
             column_stage(
-                S, lane, 432, 1296,
-                (S[1200 + lane] + ((a26 * S[1296 + lane] + a27 * S[1440 + lane]) + (a28 * S[1488 + lane] + a29 * S[1536 + lane]))) + ((a30 * S[1584 + lane] + a31 * S[1632 + lane]) + a32 * S[1680 + lane]),
-                (S[1208 + lane] + ((a26 * S[1304 + lane] + a27 * S[1448 + lane]) + (a28 * S[1496 + lane] + a29 * S[1544 + lane]))) + ((a30 * S[1592 + lane] + a31 * S[1640 + lane]) + a32 * S[1688 + lane]),
-                (S[1216 + lane] + ((a26 * S[1312 + lane] + a27 * S[1456 + lane]) + (a28 * S[1504 + lane] + a29 * S[1552 + lane]))) + ((a30 * S[1600 + lane] + a31 * S[1648 + lane]) + a32 * S[1696 + lane]),
-                (S[1224 + lane] + ((a26 * S[1320 + lane] + a27 * S[1464 + lane]) + (a28 * S[1512 + lane] + a29 * S[1560 + lane]))) + ((a30 * S[1608 + lane] + a31 * S[1656 + lane]) + a32 * S[1704 + lane]),
-                (S[1232 + lane] + ((a26 * S[1328 + lane] + a27 * S[1472 + lane]) + (a28 * S[1520 + lane] + a29 * S[1568 + lane]))) + ((a30 * S[1616 + lane] + a31 * S[1664 + lane]) + a32 * S[1712 + lane]),
-                (S[1240 + lane] + ((a26 * S[1336 + lane] + a27 * S[1480 + lane]) + (a28 * S[1528 + lane] + a29 * S[1576 + lane]))) + ((a30 * S[1624 + lane] + a31 * S[1672 + lane]) + a32 * S[1720 + lane]),
-            )
-            column_stage(
-                S, lane, 432, 1872,
-                (S[1248 + lane] + ((a26 * S[1872 + lane] + a27 * S[2016 + lane]) + (a28 * S[2064 + lane] + a29 * S[2112 + lane]))) + ((a30 * S[2160 + lane] + a31 * S[2208 + lane]) + a32 * S[2256 + lane]),
-                (S[1256 + lane] + ((a26 * S[1880 + lane] + a27 * S[2024 + lane]) + (a28 * S[2072 + lane] + a29 * S[2120 + lane]))) + ((a30 * S[2168 + lane] + a31 * S[2216 + lane]) + a32 * S[2264 + lane]),
-                (S[1264 + lane] + ((a26 * S[1888 + lane] + a27 * S[2032 + lane]) + (a28 * S[2080 + lane] + a29 * S[2128 + lane]))) + ((a30 * S[2176 + lane] + a31 * S[2224 + lane]) + a32 * S[2272 + lane]),
-                (S[1272 + lane] + ((a26 * S[1896 + lane] + a27 * S[2040 + lane]) + (a28 * S[2088 + lane] + a29 * S[2136 + lane]))) + ((a30 * S[2184 + lane] + a31 * S[2232 + lane]) + a32 * S[2280 + lane]),
-                (S[1280 + lane] + ((a26 * S[1904 + lane] + a27 * S[2048 + lane]) + (a28 * S[2096 + lane] + a29 * S[2144 + lane]))) + ((a30 * S[2192 + lane] + a31 * S[2240 + lane]) + a32 * S[2288 + lane]),
-                (S[1288 + lane] + ((a26 * S[1912 + lane] + a27 * S[2056 + lane]) + (a28 * S[2104 + lane] + a29 * S[2152 + lane]))) + ((a30 * S[2200 + lane] + a31 * S[2248 + lane]) + a32 * S[2296 + lane]),
+                S, lane, 432, 1248,
+                (S[1200 + lane] + ((a26 * S[1248 + lane] + a27 * S[1392 + lane]) + (a28 * S[1440 + lane] + a29 * S[1488 + lane]))) + ((a30 * S[1536 + lane] + a31 * S[1584 + lane]) + a32 * S[1632 + lane]),
+                (S[1208 + lane] + ((a26 * S[1256 + lane] + a27 * S[1400 + lane]) + (a28 * S[1448 + lane] + a29 * S[1496 + lane]))) + ((a30 * S[1544 + lane] + a31 * S[1592 + lane]) + a32 * S[1640 + lane]),
+                (S[1216 + lane] + ((a26 * S[1264 + lane] + a27 * S[1408 + lane]) + (a28 * S[1456 + lane] + a29 * S[1504 + lane]))) + ((a30 * S[1552 + lane] + a31 * S[1600 + lane]) + a32 * S[1648 + lane]),
+                (S[1224 + lane] + ((a26 * S[1272 + lane] + a27 * S[1416 + lane]) + (a28 * S[1464 + lane] + a29 * S[1512 + lane]))) + ((a30 * S[1560 + lane] + a31 * S[1608 + lane]) + a32 * S[1656 + lane]),
+                (S[1232 + lane] + ((a26 * S[1280 + lane] + a27 * S[1424 + lane]) + (a28 * S[1472 + lane] + a29 * S[1520 + lane]))) + ((a30 * S[1568 + lane] + a31 * S[1616 + lane]) + a32 * S[1664 + lane]),
+                (S[1240 + lane] + ((a26 * S[1288 + lane] + a27 * S[1432 + lane]) + (a28 * S[1480 + lane] + a29 * S[1528 + lane]))) + ((a30 * S[1576 + lane] + a31 * S[1624 + lane]) + a32 * S[1672 + lane]),
             )
         # stage 10
         for lane in range(8):
             column_stage(
-                S, lane, 480, 1296,
-                (S[1200 + lane] + ((a33 * S[1296 + lane] + a34 * S[1440 + lane]) + (a35 * S[1488 + lane] + a36 * S[1536 + lane]))) + ((a37 * S[1584 + lane] + a38 * S[1632 + lane]) + (a39 * S[1680 + lane] + a40 * S[1728 + lane])),
-                (S[1208 + lane] + ((a33 * S[1304 + lane] + a34 * S[1448 + lane]) + (a35 * S[1496 + lane] + a36 * S[1544 + lane]))) + ((a37 * S[1592 + lane] + a38 * S[1640 + lane]) + (a39 * S[1688 + lane] + a40 * S[1736 + lane])),
-                (S[1216 + lane] + ((a33 * S[1312 + lane] + a34 * S[1456 + lane]) + (a35 * S[1504 + lane] + a36 * S[1552 + lane]))) + ((a37 * S[1600 + lane] + a38 * S[1648 + lane]) + (a39 * S[1696 + lane] + a40 * S[1744 + lane])),
-                (S[1224 + lane] + ((a33 * S[1320 + lane] + a34 * S[1464 + lane]) + (a35 * S[1512 + lane] + a36 * S[1560 + lane]))) + ((a37 * S[1608 + lane] + a38 * S[1656 + lane]) + (a39 * S[1704 + lane] + a40 * S[1752 + lane])),
-                (S[1232 + lane] + ((a33 * S[1328 + lane] + a34 * S[1472 + lane]) + (a35 * S[1520 + lane] + a36 * S[1568 + lane]))) + ((a37 * S[1616 + lane] + a38 * S[1664 + lane]) + (a39 * S[1712 + lane] + a40 * S[1760 + lane])),
-                (S[1240 + lane] + ((a33 * S[1336 + lane] + a34 * S[1480 + lane]) + (a35 * S[1528 + lane] + a36 * S[1576 + lane]))) + ((a37 * S[1624 + lane] + a38 * S[1672 + lane]) + (a39 * S[1720 + lane] + a40 * S[1768 + lane])),
-            )
-            column_stage(
-                S, lane, 480, 1872,
-                (S[1248 + lane] + ((a33 * S[1872 + lane] + a34 * S[2016 + lane]) + (a35 * S[2064 + lane] + a36 * S[2112 + lane]))) + ((a37 * S[2160 + lane] + a38 * S[2208 + lane]) + (a39 * S[2256 + lane] + a40 * S[2304 + lane])),
-                (S[1256 + lane] + ((a33 * S[1880 + lane] + a34 * S[2024 + lane]) + (a35 * S[2072 + lane] + a36 * S[2120 + lane]))) + ((a37 * S[2168 + lane] + a38 * S[2216 + lane]) + (a39 * S[2264 + lane] + a40 * S[2312 + lane])),
-                (S[1264 + lane] + ((a33 * S[1888 + lane] + a34 * S[2032 + lane]) + (a35 * S[2080 + lane] + a36 * S[2128 + lane]))) + ((a37 * S[2176 + lane] + a38 * S[2224 + lane]) + (a39 * S[2272 + lane] + a40 * S[2320 + lane])),
-                (S[1272 + lane] + ((a33 * S[1896 + lane] + a34 * S[2040 + lane]) + (a35 * S[2088 + lane] + a36 * S[2136 + lane]))) + ((a37 * S[2184 + lane] + a38 * S[2232 + lane]) + (a39 * S[2280 + lane] + a40 * S[2328 + lane])),
-                (S[1280 + lane] + ((a33 * S[1904 + lane] + a34 * S[2048 + lane]) + (a35 * S[2096 + lane] + a36 * S[2144 + lane]))) + ((a37 * S[2192 + lane] + a38 * S[2240 + lane]) + (a39 * S[2288 + lane] + a40 * S[2336 + lane])),
-                (S[1288 + lane] + ((a33 * S[1912 + lane] + a34 * S[2056 + lane]) + (a35 * S[2104 + lane] + a36 * S[2152 + lane]))) + ((a37 * S[2200 + lane] + a38 * S[2248 + lane]) + (a39 * S[2296 + lane] + a40 * S[2344 + lane])),
+                S, lane, 480, 1248,
+                (S[1200 + lane] + ((a33 * S[1248 + lane] + a34 * S[1392 + lane]) + (a35 * S[1440 + lane] + a36 * S[1488 + lane]))) + ((a37 * S[1536 + lane] + a38 * S[1584 + lane]) + (a39 * S[1632 + lane] + a40 * S[1680 + lane])),
+                (S[1208 + lane] + ((a33 * S[1256 + lane] + a34 * S[1400 + lane]) + (a35 * S[1448 + lane] + a36 * S[1496 + lane]))) + ((a37 * S[1544 + lane] + a38 * S[1592 + lane]) + (a39 * S[1640 + lane] + a40 * S[1688 + lane])),
+                (S[1216 + lane] + ((a33 * S[1264 + lane] + a34 * S[1408 + lane]) + (a35 * S[1456 + lane] + a36 * S[1504 + lane]))) + ((a37 * S[1552 + lane] + a38 * S[1600 + lane]) + (a39 * S[1648 + lane] + a40 * S[1696 + lane])),
+                (S[1224 + lane] + ((a33 * S[1272 + lane] + a34 * S[1416 + lane]) + (a35 * S[1464 + lane] + a36 * S[1512 + lane]))) + ((a37 * S[1560 + lane] + a38 * S[1608 + lane]) + (a39 * S[1656 + lane] + a40 * S[1704 + lane])),
+                (S[1232 + lane] + ((a33 * S[1280 + lane] + a34 * S[1424 + lane]) + (a35 * S[1472 + lane] + a36 * S[1520 + lane]))) + ((a37 * S[1568 + lane] + a38 * S[1616 + lane]) + (a39 * S[1664 + lane] + a40 * S[1712 + lane])),
+                (S[1240 + lane] + ((a33 * S[1288 + lane] + a34 * S[1432 + lane]) + (a35 * S[1480 + lane] + a36 * S[1528 + lane]))) + ((a37 * S[1576 + lane] + a38 * S[1624 + lane]) + (a39 * S[1672 + lane] + a40 * S[1720 + lane])),
             )
         # stage 11
         for lane in range(8):
             column_stage(
-                S, lane, 528, 1296,
-                ((S[1200 + lane] + ((a41 * S[1296 + lane] + a42 * S[1440 + lane]) + (a43 * S[1488 + lane] + a44 * S[1536 + lane]))) + ((a45 * S[1584 + lane] + a46 * S[1632 + lane]) + (a47 * S[1680 + lane] + a48 * S[1728 + lane]))) + (a49 * S[1776 + lane]),
-                ((S[1208 + lane] + ((a41 * S[1304 + lane] + a42 * S[1448 + lane]) + (a43 * S[1496 + lane] + a44 * S[1544 + lane]))) + ((a45 * S[1592 + lane] + a46 * S[1640 + lane]) + (a47 * S[1688 + lane] + a48 * S[1736 + lane]))) + (a49 * S[1784 + lane]),
-                ((S[1216 + lane] + ((a41 * S[1312 + lane] + a42 * S[1456 + lane]) + (a43 * S[1504 + lane] + a44 * S[1552 + lane]))) + ((a45 * S[1600 + lane] + a46 * S[1648 + lane]) + (a47 * S[1696 + lane] + a48 * S[1744 + lane]))) + (a49 * S[1792 + lane]),
-                ((S[1224 + lane] + ((a41 * S[1320 + lane] + a42 * S[1464 + lane]) + (a43 * S[1512 + lane] + a44 * S[1560 + lane]))) + ((a45 * S[1608 + lane] + a46 * S[1656 + lane]) + (a47 * S[1704 + lane] + a48 * S[1752 + lane]))) + (a49 * S[1800 + lane]),
-                ((S[1232 + lane] + ((a41 * S[1328 + lane] + a42 * S[1472 + lane]) + (a43 * S[1520 + lane] + a44 * S[1568 + lane]))) + ((a45 * S[1616 + lane] + a46 * S[1664 + lane]) + (a47 * S[1712 + lane] + a48 * S[1760 + lane]))) + (a49 * S[1808 + lane]),
-                ((S[1240 + lane] + ((a41 * S[1336 + lane] + a42 * S[1480 + lane]) + (a43 * S[1528 + lane] + a44 * S[1576 + lane]))) + ((a45 * S[1624 + lane] + a46 * S[1672 + lane]) + (a47 * S[1720 + lane] + a48 * S[1768 + lane]))) + (a49 * S[1816 + lane]),
-            )
-            column_stage(
-                S, lane, 528, 1872,
-                ((S[1248 + lane] + ((a41 * S[1872 + lane] + a42 * S[2016 + lane]) + (a43 * S[2064 + lane] + a44 * S[2112 + lane]))) + ((a45 * S[2160 + lane] + a46 * S[2208 + lane]) + (a47 * S[2256 + lane] + a48 * S[2304 + lane]))) + (a49 * S[2352 + lane]),
-                ((S[1256 + lane] + ((a41 * S[1880 + lane] + a42 * S[2024 + lane]) + (a43 * S[2072 + lane] + a44 * S[2120 + lane]))) + ((a45 * S[2168 + lane] + a46 * S[2216 + lane]) + (a47 * S[2264 + lane] + a48 * S[2312 + lane]))) + (a49 * S[2360 + lane]),
-                ((S[1264 + lane] + ((a41 * S[1888 + lane] + a42 * S[2032 + lane]) + (a43 * S[2080 + lane] + a44 * S[2128 + lane]))) + ((a45 * S[2176 + lane] + a46 * S[2224 + lane]) + (a47 * S[2272 + lane] + a48 * S[2320 + lane]))) + (a49 * S[2368 + lane]),
-                ((S[1272 + lane] + ((a41 * S[1896 + lane] + a42 * S[2040 + lane]) + (a43 * S[2088 + lane] + a44 * S[2136 + lane]))) + ((a45 * S[2184 + lane] + a46 * S[2232 + lane]) + (a47 * S[2280 + lane] + a48 * S[2328 + lane]))) + (a49 * S[2376 + lane]),
-                ((S[1280 + lane] + ((a41 * S[1904 + lane] + a42 * S[2048 + lane]) + (a43 * S[2096 + lane] + a44 * S[2144 + lane]))) + ((a45 * S[2192 + lane] + a46 * S[2240 + lane]) + (a47 * S[2288 + lane] + a48 * S[2336 + lane]))) + (a49 * S[2384 + lane]),
-                ((S[1288 + lane] + ((a41 * S[1912 + lane] + a42 * S[2056 + lane]) + (a43 * S[2104 + lane] + a44 * S[2152 + lane]))) + ((a45 * S[2200 + lane] + a46 * S[2248 + lane]) + (a47 * S[2296 + lane] + a48 * S[2344 + lane]))) + (a49 * S[2392 + lane]),
+                S, lane, 528, 1248,
+                ((S[1200 + lane] + ((a41 * S[1248 + lane] + a42 * S[1392 + lane]) + (a43 * S[1440 + lane] + a44 * S[1488 + lane]))) + ((a45 * S[1536 + lane] + a46 * S[1584 + lane]) + (a47 * S[1632 + lane] + a48 * S[1680 + lane]))) + (a49 * S[1728 + lane]),
+                ((S[1208 + lane] + ((a41 * S[1256 + lane] + a42 * S[1400 + lane]) + (a43 * S[1448 + lane] + a44 * S[1496 + lane]))) + ((a45 * S[1544 + lane] + a46 * S[1592 + lane]) + (a47 * S[1640 + lane] + a48 * S[1688 + lane]))) + (a49 * S[1736 + lane]),
+                ((S[1216 + lane] + ((a41 * S[1264 + lane] + a42 * S[1408 + lane]) + (a43 * S[1456 + lane] + a44 * S[1504 + lane]))) + ((a45 * S[1552 + lane] + a46 * S[1600 + lane]) + (a47 * S[1648 + lane] + a48 * S[1696 + lane]))) + (a49 * S[1744 + lane]),
+                ((S[1224 + lane] + ((a41 * S[1272 + lane] + a42 * S[1416 + lane]) + (a43 * S[1464 + lane] + a44 * S[1512 + lane]))) + ((a45 * S[1560 + lane] + a46 * S[1608 + lane]) + (a47 * S[1656 + lane] + a48 * S[1704 + lane]))) + (a49 * S[1752 + lane]),
+                ((S[1232 + lane] + ((a41 * S[1280 + lane] + a42 * S[1424 + lane]) + (a43 * S[1472 + lane] + a44 * S[1520 + lane]))) + ((a45 * S[1568 + lane] + a46 * S[1616 + lane]) + (a47 * S[1664 + lane] + a48 * S[1712 + lane]))) + (a49 * S[1760 + lane]),
+                ((S[1240 + lane] + ((a41 * S[1288 + lane] + a42 * S[1432 + lane]) + (a43 * S[1480 + lane] + a44 * S[1528 + lane]))) + ((a45 * S[1576 + lane] + a46 * S[1624 + lane]) + (a47 * S[1672 + lane] + a48 * S[1720 + lane]))) + (a49 * S[1768 + lane]),
             )
         for lane in range(8):
-            S[1200 + lane] = (S[1200 + lane] + ((a50 * S[1296 + lane] + a51 * S[1536 + lane]) + (a52 * S[1584 + lane] + a53 * S[1632 + lane]))) + ((a54 * S[1680 + lane] + a55 * S[1728 + lane]) + (a56 * S[1776 + lane] + a57 * S[1824 + lane]))
-            S[1208 + lane] = (S[1208 + lane] + ((a50 * S[1304 + lane] + a51 * S[1544 + lane]) + (a52 * S[1592 + lane] + a53 * S[1640 + lane]))) + ((a54 * S[1688 + lane] + a55 * S[1736 + lane]) + (a56 * S[1784 + lane] + a57 * S[1832 + lane]))
-            S[1216 + lane] = (S[1216 + lane] + ((a50 * S[1312 + lane] + a51 * S[1552 + lane]) + (a52 * S[1600 + lane] + a53 * S[1648 + lane]))) + ((a54 * S[1696 + lane] + a55 * S[1744 + lane]) + (a56 * S[1792 + lane] + a57 * S[1840 + lane]))
-            S[1224 + lane] = (S[1224 + lane] + ((a50 * S[1320 + lane] + a51 * S[1560 + lane]) + (a52 * S[1608 + lane] + a53 * S[1656 + lane]))) + ((a54 * S[1704 + lane] + a55 * S[1752 + lane]) + (a56 * S[1800 + lane] + a57 * S[1848 + lane]))
-            S[1232 + lane] = (S[1232 + lane] + ((a50 * S[1328 + lane] + a51 * S[1568 + lane]) + (a52 * S[1616 + lane] + a53 * S[1664 + lane]))) + ((a54 * S[1712 + lane] + a55 * S[1760 + lane]) + (a56 * S[1808 + lane] + a57 * S[1856 + lane]))
-            S[1240 + lane] = (S[1240 + lane] + ((a50 * S[1336 + lane] + a51 * S[1576 + lane]) + (a52 * S[1624 + lane] + a53 * S[1672 + lane]))) + ((a54 * S[1720 + lane] + a55 * S[1768 + lane]) + (a56 * S[1816 + lane] + a57 * S[1864 + lane]))
-            S[1248 + lane] = (S[1248 + lane] + ((a50 * S[1872 + lane] + a51 * S[2112 + lane]) + (a52 * S[2160 + lane] + a53 * S[2208 + lane]))) + ((a54 * S[2256 + lane] + a55 * S[2304 + lane]) + (a56 * S[2352 + lane] + a57 * S[2400 + lane]))
-            S[1256 + lane] = (S[1256 + lane] + ((a50 * S[1880 + lane] + a51 * S[2120 + lane]) + (a52 * S[2168 + lane] + a53 * S[2216 + lane]))) + ((a54 * S[2264 + lane] + a55 * S[2312 + lane]) + (a56 * S[2360 + lane] + a57 * S[2408 + lane]))
-            S[1264 + lane] = (S[1264 + lane] + ((a50 * S[1888 + lane] + a51 * S[2128 + lane]) + (a52 * S[2176 + lane] + a53 * S[2224 + lane]))) + ((a54 * S[2272 + lane] + a55 * S[2320 + lane]) + (a56 * S[2368 + lane] + a57 * S[2416 + lane]))
-            S[1272 + lane] = (S[1272 + lane] + ((a50 * S[1896 + lane] + a51 * S[2136 + lane]) + (a52 * S[2184 + lane] + a53 * S[2232 + lane]))) + ((a54 * S[2280 + lane] + a55 * S[2328 + lane]) + (a56 * S[2376 + lane] + a57 * S[2424 + lane]))
-            S[1280 + lane] = (S[1280 + lane] + ((a50 * S[1904 + lane] + a51 * S[2144 + lane]) + (a52 * S[2192 + lane] + a53 * S[2240 + lane]))) + ((a54 * S[2288 + lane] + a55 * S[2336 + lane]) + (a56 * S[2384 + lane] + a57 * S[2432 + lane]))
-            S[1288 + lane] = (S[1288 + lane] + ((a50 * S[1912 + lane] + a51 * S[2152 + lane]) + (a52 * S[2200 + lane] + a53 * S[2248 + lane]))) + ((a54 * S[2296 + lane] + a55 * S[2344 + lane]) + (a56 * S[2392 + lane] + a57 * S[2440 + lane]))
-        for m in range(2):
+            S[1200 + lane] = (S[1200 + lane] + ((a50 * S[1248 + lane] + a51 * S[1488 + lane]) + (a52 * S[1536 + lane] + a53 * S[1584 + lane]))) + ((a54 * S[1632 + lane] + a55 * S[1680 + lane]) + (a56 * S[1728 + lane] + a57 * S[1776 + lane]))
+            S[1208 + lane] = (S[1208 + lane] + ((a50 * S[1256 + lane] + a51 * S[1496 + lane]) + (a52 * S[1544 + lane] + a53 * S[1592 + lane]))) + ((a54 * S[1640 + lane] + a55 * S[1688 + lane]) + (a56 * S[1736 + lane] + a57 * S[1784 + lane]))
+            S[1216 + lane] = (S[1216 + lane] + ((a50 * S[1264 + lane] + a51 * S[1504 + lane]) + (a52 * S[1552 + lane] + a53 * S[1600 + lane]))) + ((a54 * S[1648 + lane] + a55 * S[1696 + lane]) + (a56 * S[1744 + lane] + a57 * S[1792 + lane]))
+            S[1224 + lane] = (S[1224 + lane] + ((a50 * S[1272 + lane] + a51 * S[1512 + lane]) + (a52 * S[1560 + lane] + a53 * S[1608 + lane]))) + ((a54 * S[1656 + lane] + a55 * S[1704 + lane]) + (a56 * S[1752 + lane] + a57 * S[1800 + lane]))
+            S[1232 + lane] = (S[1232 + lane] + ((a50 * S[1280 + lane] + a51 * S[1520 + lane]) + (a52 * S[1568 + lane] + a53 * S[1616 + lane]))) + ((a54 * S[1664 + lane] + a55 * S[1712 + lane]) + (a56 * S[1760 + lane] + a57 * S[1808 + lane]))
+            S[1240 + lane] = (S[1240 + lane] + ((a50 * S[1288 + lane] + a51 * S[1528 + lane]) + (a52 * S[1576 + lane] + a53 * S[1624 + lane]))) + ((a54 * S[1672 + lane] + a55 * S[1720 + lane]) + (a56 * S[1768 + lane] + a57 * S[1816 + lane]))
+        for m in range(1):
             for i in range(6):
                 for lane in range(8):
                     y[(6 + 6 * i + j0 + m) * 8 + lane] = S[1200 + m * 48 + i * 8 + lane]
