@@ -10,7 +10,7 @@ linear: given the state's stages, each column ``j`` of the STM obeys ``d(phi_j)/
 [[0, I], [G, Omega]] phi_j`` alone, ``G`` the gravity gradient at each stage. So the step first
 integrates the state (6 components) through its 12 stages, keeping ``G`` at each, then the
 six columns, ``COLUMNS_PER_PASS`` at a time, through their own 12 stages: 48 numbers a stage and
-column, every stage sum one expression in registers, the whole workspace about 20 KB; the first
+column, every stage sum one expression in registers, the whole workspace about 15 KB; the first
 pass's columns ride along with the state's stages. The arithmetic is the lanes integrator's,
 term for term and in its order (the stage sums four terms a pass, ``_stage_sum``; the
 right-hand side of ``_crtbp_derivatives_lanes``), so the results are the same bit for bit
