@@ -72,11 +72,12 @@ COLUMN_SCRATCH_SIZE = O_MU + LANES
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def state_stage(S, lane, o, x0, x1, x2, v0, v1, v2):
-    """Lane ``lane``'s CRTBP state derivative at the stage input ``(x, v)`` into ``S[O_KX + o:]``
-    and its gravity gradient into ``S[O_G + o:]`` (``o = s * 6 * LANES``): the formulas of
-    ``lanes._crtbp_derivatives_lanes``, in its order."""
-    mu = S[O_MU + lane]
+def crtbp_lane_rates(mu, x0, x1, x2, v0, v1, v2):
+    """The CRTBP acceleration and gravity gradient of one lane, as numbers (so that a loop over
+    the lanes that calls it still vectorises): ``(a0, a1, a2, g00, g01, g02, g11, g12, g22)``,
+    ``G`` the gradient of the gravity and centrifugal terms, taken symmetric (the formulas of
+    ``crtbp.crtbp_acceleration_partials``; numpy's error model: a zero distance gives inf/NaN).
+    ``lanes._crtbp_derivatives_lanes`` and :func:`state_stage` both take them from here."""
     dx1 = x0 + mu
     dx2 = x0 - 1.0 + mu
     rho = x1 * x1 + x2 * x2
@@ -86,23 +87,43 @@ def state_stage(S, lane, o, x0, x1, x2, v0, v1, v2):
     r2 = np.sqrt(r2sq)
     c1 = (1.0 - mu) / (r1sq * r1)
     c2 = mu / (r2sq * r2)
+    a0 = 2.0 * v1 + x0 - c1 * dx1 - c2 * dx2
+    a1 = -2.0 * v0 + x1 - (c1 + c2) * x1
+    a2 = -(c1 + c2) * x2
+    k1 = 3.0 * c1 / r1sq
+    k2 = 3.0 * c2 / r2sq
+    cc = c1 + c2
+    g00 = k1 * dx1 * dx1 + k2 * dx2 * dx2 - cc + 1.0
+    g01 = k1 * dx1 * x1 + k2 * dx2 * x1
+    g02 = k1 * dx1 * x2 + k2 * dx2 * x2
+    g11 = k1 * x1 * x1 + k2 * x1 * x1 - cc + 1.0
+    g12 = k1 * x1 * x2 + k2 * x1 * x2
+    g22 = k1 * x2 * x2 + k2 * x2 * x2 - cc
+    return a0, a1, a2, g00, g01, g02, g11, g12, g22
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def state_stage(S, lane, o, x0, x1, x2, v0, v1, v2):
+    """Lane ``lane``'s CRTBP state derivative at the stage input ``(x, v)`` into ``S[O_KX + o:]``
+    and its gravity gradient into ``S[O_G + o:]`` (``o = s * 6 * LANES``), by
+    :func:`crtbp_lane_rates`."""
+    a0, a1, a2, g00, g01, g02, g11, g12, g22 = crtbp_lane_rates(
+        S[O_MU + lane], x0, x1, x2, v0, v1, v2
+    )
     k = O_KX + o + lane
     S[k] = v0
     S[k + LANES] = v1
     S[k + 2 * LANES] = v2
-    S[k + 3 * LANES] = 2.0 * v1 + x0 - c1 * dx1 - c2 * dx2
-    S[k + 4 * LANES] = -2.0 * v0 + x1 - (c1 + c2) * x1
-    S[k + 5 * LANES] = -(c1 + c2) * x2
-    k1 = 3.0 * c1 / r1sq
-    k2 = 3.0 * c2 / r2sq
-    cc = c1 + c2
+    S[k + 3 * LANES] = a0
+    S[k + 4 * LANES] = a1
+    S[k + 5 * LANES] = a2
     g = O_G + o + lane
-    S[g] = k1 * dx1 * dx1 + k2 * dx2 * dx2 - cc + 1.0
-    S[g + LANES] = k1 * dx1 * x1 + k2 * dx2 * x1
-    S[g + 2 * LANES] = k1 * dx1 * x2 + k2 * dx2 * x2
-    S[g + 3 * LANES] = k1 * x1 * x1 + k2 * x1 * x1 - cc + 1.0
-    S[g + 4 * LANES] = k1 * x1 * x2 + k2 * x1 * x2
-    S[g + 5 * LANES] = k1 * x2 * x2 + k2 * x2 * x2 - cc
+    S[g] = g00
+    S[g + LANES] = g01
+    S[g + 2 * LANES] = g02
+    S[g + 3 * LANES] = g11
+    S[g + 4 * LANES] = g12
+    S[g + 5 * LANES] = g22
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

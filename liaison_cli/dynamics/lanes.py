@@ -40,8 +40,6 @@ from liaison_cli.errors import InputError
 
 # The DOP853 tableau as the one propagator uses it (dynamics/propagate.py).
 _N_STAGES = _dop853.N_STAGES
-_A = np.ascontiguousarray(_dop853.A[:_N_STAGES, :_N_STAGES], dtype=np.float64)
-_B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
 _C = np.ascontiguousarray(_dop853.C[:_N_STAGES], dtype=np.float64)
 
 #: Trajectories that :func:`integrate_fixed_lanes` advances side by side (its SIMD width).
@@ -70,21 +68,8 @@ if crtbp_lanes.LANES != LANES:
     raise ImportError("dynamics/crtbp_lanes.py must have the lanes integrator's LANES")
 
 
-def _stage_pattern() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Nonzero coefficients of each tableau row (row ``_N_STAGES``: the weights ``_B``)."""
-    nnz = np.zeros(_N_STAGES + 1, dtype=np.int64)
-    idx = np.zeros((_N_STAGES + 1, _N_STAGES), dtype=np.int64)
-    coef = np.zeros((_N_STAGES + 1, _N_STAGES))
-    for s in range(1, _N_STAGES + 1):
-        row = _B if s == _N_STAGES else _A[s, :s]
-        js = np.flatnonzero(row)
-        nnz[s] = js.size
-        idx[s, : js.size] = js
-        coef[s, : js.size] = row[js]
-    return nnz, idx, coef
-
-
-_STAGE_NNZ, _STAGE_IDX, _STAGE_COEF = _stage_pattern()
+# Nonzero coefficients of each tableau row (row _N_STAGES: the weights), the column step's too
+_STAGE_NNZ, _STAGE_IDX, _STAGE_COEF, _ = crtbp_lanes.stage_coefficients()
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -134,39 +119,26 @@ def _crtbp_derivatives_lanes(S, with_stm):
     lane's stores (which might alias it) and the loop would not vectorise (twice slower).
     """
     for lane in range(LANES):
-        mu = S[_LANE_MU + lane]
-        x0 = S[_LANE_IN + lane]
-        x1 = S[_LANE_IN + LANES + lane]
-        x2 = S[_LANE_IN + 2 * LANES + lane]
         v0 = S[_LANE_IN + 3 * LANES + lane]
         v1 = S[_LANE_IN + 4 * LANES + lane]
         v2 = S[_LANE_IN + 5 * LANES + lane]
-        dx1 = x0 + mu
-        dx2 = x0 - 1.0 + mu
-        rho = x1 * x1 + x2 * x2
-        r1sq = dx1 * dx1 + rho
-        r2sq = dx2 * dx2 + rho
-        r1 = np.sqrt(r1sq)
-        r2 = np.sqrt(r2sq)
-        c1 = (1.0 - mu) / (r1sq * r1)
-        c2 = mu / (r2sq * r2)
+        a0, a1, a2, g00, g01, g02, g11, g12, g22 = crtbp_lanes.crtbp_lane_rates(
+            S[_LANE_MU + lane],
+            S[_LANE_IN + lane],
+            S[_LANE_IN + LANES + lane],
+            S[_LANE_IN + 2 * LANES + lane],
+            v0,
+            v1,
+            v2,
+        )
         S[_LANE_OUT + lane] = v0
         S[_LANE_OUT + LANES + lane] = v1
         S[_LANE_OUT + 2 * LANES + lane] = v2
-        S[_LANE_OUT + 3 * LANES + lane] = 2.0 * v1 + x0 - c1 * dx1 - c2 * dx2
-        S[_LANE_OUT + 4 * LANES + lane] = -2.0 * v0 + x1 - (c1 + c2) * x1
-        S[_LANE_OUT + 5 * LANES + lane] = -(c1 + c2) * x2
+        S[_LANE_OUT + 3 * LANES + lane] = a0
+        S[_LANE_OUT + 4 * LANES + lane] = a1
+        S[_LANE_OUT + 5 * LANES + lane] = a2
         if with_stm:
             # d(Phi)/dt = [[0, I], [G, Omega]] Phi, G the (symmetric) gravity gradient
-            k1 = 3.0 * c1 / r1sq
-            k2 = 3.0 * c2 / r2sq
-            cc = c1 + c2
-            g00 = k1 * dx1 * dx1 + k2 * dx2 * dx2 - cc + 1.0
-            g01 = k1 * dx1 * x1 + k2 * dx2 * x1
-            g02 = k1 * dx1 * x2 + k2 * dx2 * x2
-            g11 = k1 * x1 * x1 + k2 * x1 * x1 - cc + 1.0
-            g12 = k1 * x1 * x2 + k2 * x1 * x2
-            g22 = k1 * x2 * x2 + k2 * x2 * x2 - cc
             for j in range(6):
                 p0 = S[_LANE_IN + (6 + j) * LANES + lane]
                 p1 = S[_LANE_IN + (12 + j) * LANES + lane]
